@@ -1,0 +1,267 @@
+//! Closure of the chain after capture (paper Eqs. 6-10).
+//!
+//! Both end-effectors are locked to the target: the end of link 3 holds the target body
+//! point `(-dL, 0)` with link 3 parallel to the target x axis, the end of link 6 holds
+//! `(+dR, 0)` with link 6 anti-parallel. Six lock equations `g(q, qt) = 0`. The
+//! independent coordinates are `qL = [x0, y0, th0, th1, th2, th3]`: the target follows from
+//! the left chain, the right arm from the target by inverse kinematics.
+
+use core::f64::consts::PI;
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
+
+use super::kinematics::{
+    angular_jacobian, arm_rates, target_point, target_point_bias, target_point_jacobian, unit,
+    ArmFrame, RobotVector, Side, TargetVector,
+};
+use super::params::Params;
+use crate::real::{c, wrap_angle, Real};
+
+/// Full closed-chain coordinates `z = [q (9), qt (3)]`.
+pub type ChainVector<T> = SVector<T, 12>;
+/// Independent coordinates `qL = [x0, y0, th0, th1, th2, th3]`.
+pub type IndependentVector<T> = SVector<T, 6>;
+/// The six lock residuals: left position (2), left angle, right position (2), right angle.
+pub type LockVector<T> = SVector<T, 6>;
+
+/// Why the closed-chain model could not be evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ModelError {
+    /// The right arm cannot reach the target's grip point.
+    Unreachable,
+    /// An arm is at (or numerically at) its elbow singularity.
+    Singular,
+    /// A coordinate or velocity is NaN or infinite.
+    NonFinite,
+}
+
+/// `Ok` when every entry is finite.
+pub fn check_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> Result<(), ModelError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ModelError::NonFinite)
+    }
+}
+
+/// Elbow branch of the right arm's inverse kinematics: the sign of `th5`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Elbow {
+    /// `th5 > 0` (the paper's initial configuration, `th5 = 60 deg`).
+    Positive,
+    /// `th5 < 0`.
+    Negative,
+}
+
+impl Elbow {
+    /// The branch a configuration is on.
+    pub fn of<T: Real>(q: &RobotVector<T>) -> Self {
+        if q[7] >= T::zero() {
+            Elbow::Positive
+        } else {
+            Elbow::Negative
+        }
+    }
+}
+
+/// Target pose `qt` implied by the left chain: `tht = th0 + th1 + th2 + th3`, centre at
+/// `dL` beyond the end of link 3 along link 3.
+pub fn target_from_left<T: Real>(p: &Params<T>, q: &RobotVector<T>) -> TargetVector<T> {
+    let left = ArmFrame::new(p, q, Side::Left);
+    let centre = left.point(3, &Vector2::new(p.links[2].length + p.grip_left, T::zero()));
+    Vector3::new(centre.x, centre.y, left.angle[3])
+}
+
+/// Lock residuals `g(q, qt)` (m, rad; angles wrapped to `(-pi, pi]`).
+pub fn lock_residual<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qt: &TargetVector<T>,
+) -> LockVector<T> {
+    let left = ArmFrame::new(p, q, Side::Left);
+    let right = ArmFrame::new(p, q, Side::Right);
+    let dl = left.end_effector() - target_point(qt, &p.grip_left_offset());
+    let dr = right.end_effector() - target_point(qt, &p.grip_right_offset());
+    LockVector::from([
+        dl.x,
+        dl.y,
+        wrap_angle(left.angle[3] - qt.z),
+        dr.x,
+        dr.y,
+        wrap_angle(right.angle[3] - qt.z - c::<T>(PI)),
+    ])
+}
+
+/// Lock Jacobian `A = dg/dz` (6x12) and the acceleration bias `A' z'`, so that the lock
+/// holds at acceleration level when `A z'' = -A' z'`.
+#[derive(Clone, Copy, Debug)]
+pub struct LockJacobian<T: Real> {
+    /// `A = dg/dz`.
+    pub jacobian: SMatrix<T, 6, 12>,
+    /// `A' z'`.
+    pub bias: LockVector<T>,
+}
+
+/// Evaluates the lock Jacobian and its bias at `(z, z')`.
+pub fn lock_jacobian<T: Real>(
+    p: &Params<T>,
+    z: &ChainVector<T>,
+    zd: &ChainVector<T>,
+) -> LockJacobian<T> {
+    let q: RobotVector<T> = z.fixed_rows::<9>(0).into_owned();
+    let qd: RobotVector<T> = zd.fixed_rows::<9>(0).into_owned();
+    let qt: TargetVector<T> = z.fixed_rows::<3>(9).into_owned();
+    let qtd: TargetVector<T> = zd.fixed_rows::<3>(9).into_owned();
+    let mut jacobian = SMatrix::<T, 6, 12>::zeros();
+    let mut bias = LockVector::zeros();
+    let sides = [
+        (Side::Left, p.grip_left_offset()),
+        (Side::Right, p.grip_right_offset()),
+    ];
+    for (row, (side, grip)) in [0usize, 3].into_iter().zip(sides) {
+        let arm = ArmFrame::new(p, &q, side);
+        let ee = arm.end_effector();
+        jacobian
+            .fixed_view_mut::<2, 9>(row, 0)
+            .copy_from(&arm.point_jacobian(3, &ee));
+        jacobian
+            .fixed_view_mut::<2, 3>(row, 9)
+            .copy_from(&(-target_point_jacobian(&qt, &grip)));
+        jacobian
+            .fixed_view_mut::<1, 9>(row + 2, 0)
+            .copy_from(&angular_jacobian(side, 3));
+        jacobian[(row + 2, 11)] = -T::one();
+        let a = arm.point_bias(&arm_rates(&qd, side), 3, &ee) - target_point_bias(&qt, &qtd, &grip);
+        bias[row] = a.x;
+        bias[row + 1] = a.y;
+    }
+    LockJacobian { jacobian, bias }
+}
+
+/// Right-arm joint angles `[th4, th5, th6]` that lock the right end-effector onto the
+/// target at `qt`, for the carrier pose in `q`, on the given elbow branch.
+pub fn right_arm_ik<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qt: &TargetVector<T>,
+    elbow: Elbow,
+) -> Result<Vector3<T>, ModelError> {
+    check_finite(q)?;
+    check_finite(qt)?;
+    let [l4, l5, l6] = [p.links[3].length, p.links[4].length, p.links[5].length];
+    let phi6 = qt.z + c::<T>(PI);
+    let wrist = target_point(qt, &p.grip_right_offset()) - unit(phi6) * l6;
+    let shoulder = ArmFrame::new(p, q, Side::Right).pivot[1];
+    let d = wrist - shoulder;
+    let cos5 = (d.norm_squared() - l4 * l4 - l5 * l5) / (c::<T>(2.0) * l4 * l5);
+    if !(cos5.abs() <= T::one()) {
+        return Err(ModelError::Unreachable);
+    }
+    let th5 = match elbow {
+        Elbow::Positive => cos5.acos(),
+        Elbow::Negative => -cos5.acos(),
+    };
+    let phi4 = d.y.atan2(d.x) - (l5 * th5.sin()).atan2(l4 + l5 * th5.cos());
+    Ok(Vector3::new(
+        wrap_angle(phi4 - q[2]),
+        th5,
+        wrap_angle(phi6 - phi4 - th5),
+    ))
+}
+
+/// Closes the chain from the left side: the target from the left chain, the right arm
+/// re-solved onto it. Returns the corrected robot coordinates and the target pose.
+pub fn close_from_left<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    elbow: Elbow,
+) -> Result<(RobotVector<T>, TargetVector<T>), ModelError> {
+    let qt = target_from_left(p, q);
+    let right = right_arm_ik(p, q, &qt, elbow)?;
+    let mut closed = *q;
+    closed.fixed_rows_mut::<3>(6).copy_from(&right);
+    Ok((closed, qt))
+}
+
+/// Velocity map of the closed chain: `z' = G qL'` and `z'' = G qL'' + bias`.
+#[derive(Clone, Copy, Debug)]
+pub struct VelocityMap<T: Real> {
+    /// `G = dz/dqL` (12x6); the paper's `Z^T` extended by the target rows.
+    pub g: SMatrix<T, 12, 6>,
+    /// `G' qL'`, the acceleration of `z` when `qL'' = 0`.
+    pub bias: ChainVector<T>,
+    /// `z' = G qL'`.
+    pub zd: ChainVector<T>,
+    /// Target pose implied by the left chain.
+    pub qt: TargetVector<T>,
+}
+
+/// Relative threshold on `det(J_R) / (L4 L5) = sin(th5)` below which the right arm counts
+/// as singular for the velocity map.
+pub const SINGULAR_SIN: f64 = 1e-9;
+
+/// Evaluates `G`, `G' qL'` and `z'` at a state. `q` supplies the right-arm angles as they
+/// are (not re-solved), so that `G` is the Jacobian at the measured configuration.
+pub fn velocity_map<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qld: &IndependentVector<T>,
+) -> Result<VelocityMap<T>, ModelError> {
+    check_finite(q)?;
+    check_finite(qld)?;
+    let left = ArmFrame::new(p, q, Side::Left);
+    let right = ArmFrame::new(p, q, Side::Right);
+    let qt = target_from_left(p, q);
+    let centre = Vector2::new(qt.x, qt.y);
+
+    // Target rows: the centre is a point of link 3, the angle that of link 3.
+    let jc = left.point_jacobian(3, &centre);
+    let mut jt = SMatrix::<T, 3, 6>::zeros();
+    jt.fixed_view_mut::<2, 6>(0, 0)
+        .copy_from(&jc.fixed_columns::<6>(0));
+    jt.fixed_view_mut::<1, 6>(2, 0)
+        .copy_from(&angular_jacobian::<T>(Side::Left, 3).fixed_columns::<6>(0));
+
+    // Right rows: J_Rth thR' = J_tR qt' - J_Rb qB'.
+    let ee = right.end_effector();
+    let mut jr = SMatrix::<T, 3, 9>::zeros();
+    jr.fixed_view_mut::<2, 9>(0, 0)
+        .copy_from(&right.point_jacobian(3, &ee));
+    jr.fixed_view_mut::<1, 9>(2, 0)
+        .copy_from(&angular_jacobian(Side::Right, 3));
+    let j_theta: Matrix3<T> = jr.fixed_columns::<3>(6).into_owned();
+    let grip = p.grip_right_offset();
+    let mut jtr = Matrix3::<T>::zeros();
+    jtr.fixed_view_mut::<2, 3>(0, 0)
+        .copy_from(&target_point_jacobian(&qt, &grip));
+    jtr[(2, 2)] = T::one();
+    let sin5 = j_theta.determinant() / (p.links[3].length * p.links[4].length);
+    if !(sin5.abs() > c::<T>(SINGULAR_SIN)) {
+        return Err(ModelError::Singular);
+    }
+    let j_theta_inv = j_theta.try_inverse().ok_or(ModelError::Singular)?;
+    let mut jb = SMatrix::<T, 3, 6>::zeros();
+    jb.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&jr.fixed_columns::<3>(0));
+    let g_right = j_theta_inv * (jtr * jt - jb);
+
+    let mut g = SMatrix::<T, 12, 6>::zeros();
+    g.fixed_view_mut::<6, 6>(0, 0).fill_with_identity();
+    g.fixed_view_mut::<3, 6>(6, 0).copy_from(&g_right);
+    g.fixed_view_mut::<3, 6>(9, 0).copy_from(&jt);
+
+    // Biases, from the full velocity implied by qL'.
+    let zd = g * qld;
+    let qd: RobotVector<T> = zd.fixed_rows::<9>(0).into_owned();
+    let qtd: TargetVector<T> = zd.fixed_rows::<3>(9).into_owned();
+    let ac = left.point_bias(&arm_rates(&qd, Side::Left), 3, &centre);
+    let a_target = Vector3::new(ac.x, ac.y, T::zero());
+    let a_grip = target_point_bias(&qt, &qtd, &grip);
+    let a_ee = right.point_bias(&arm_rates(&qd, Side::Right), 3, &ee);
+    let rhs = jtr * a_target + Vector3::new(a_grip.x - a_ee.x, a_grip.y - a_ee.y, T::zero());
+    let mut bias = ChainVector::zeros();
+    bias.fixed_rows_mut::<3>(6).copy_from(&(j_theta_inv * rhs));
+    bias.fixed_rows_mut::<3>(9).copy_from(&a_target);
+    Ok(VelocityMap { g, bias, zd, qt })
+}

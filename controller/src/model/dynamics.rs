@@ -1,0 +1,104 @@
+//! Free-floating dynamics of the robot before closure (paper Eq. 1):
+//! `M(q) q'' + C(q, q') q' = tau + J^T F`.
+//!
+//! `M = sum_b (m_b Jv_b^T Jv_b + I_b Jw_b^T Jw_b)` over the carrier and the six links, and
+//! the bias `C q' = sum_b m_b Jv_b^T (Jv_b' q')` (angular Jacobians are constant in the
+//! plane, so they add no bias). The bias is checked against the Christoffel symbols of
+//! `M(q)` by finite differences in the tests.
+
+use nalgebra::{SMatrix, Vector2};
+
+use super::kinematics::{angular_jacobian, arm_rates, ArmFrame, RobotVector, Side, TH0};
+use super::params::Params;
+use crate::real::Real;
+
+/// 9x9 matrix over the robot coordinates.
+pub type RobotMatrix<T> = SMatrix<T, 9, 9>;
+
+/// `M(q)` and `C(q, q') q'` at one state.
+#[derive(Clone, Copy, Debug)]
+pub struct FreeFloating<T: Real> {
+    /// Generalized mass matrix `M(q)` (9x9, symmetric positive definite).
+    pub mass: RobotMatrix<T>,
+    /// Coriolis and centrifugal vector `C(q, q') q'`.
+    pub bias: RobotVector<T>,
+}
+
+/// Mass, inertia, centre-of-mass position and velocity and angular rate of one body.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyState<T: Real> {
+    /// Mass (kg).
+    pub mass: T,
+    /// Inertia about the centre of mass (kg m^2).
+    pub inertia: T,
+    /// Centre of mass (m).
+    pub position: Vector2<T>,
+    /// Centre-of-mass velocity (m/s).
+    pub velocity: Vector2<T>,
+    /// Angle (rad).
+    pub angle: T,
+    /// Angular rate (rad/s).
+    pub rate: T,
+}
+
+/// Evaluates `M(q)` and the bias `C(q, q') q'` in one pass over the bodies.
+pub fn free_floating<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+) -> FreeFloating<T> {
+    let mut mass = RobotMatrix::zeros();
+    let mut bias = RobotVector::zeros();
+    // Carrier: its centroid is (x0, y0), its angle th0.
+    mass[(0, 0)] = p.carrier_mass;
+    mass[(1, 1)] = p.carrier_mass;
+    mass[(TH0, TH0)] = p.carrier_inertia;
+    for side in [Side::Left, Side::Right] {
+        let frame = ArmFrame::new(p, q, side);
+        let rates = arm_rates(qd, side);
+        for k in 1..=3 {
+            let link = &p.links[side.first_link() + k - 1];
+            let r = frame.point(k, &p.com_offset(side.first_link() + k - 1));
+            let jv = frame.point_jacobian(k, &r);
+            let jw = angular_jacobian::<T>(side, k);
+            mass += jv.transpose() * jv * link.mass + jw.transpose() * jw * link.inertia;
+            bias += jv.transpose() * frame.point_bias(&rates, k, &r) * link.mass;
+        }
+    }
+    FreeFloating { mass, bias }
+}
+
+/// The seven robot bodies (carrier, links 1..6) with their velocities, from the
+/// kinematics alone (used for momentum and energy bookkeeping).
+pub fn robot_bodies<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+) -> [BodyState<T>; 7] {
+    let carrier = BodyState {
+        mass: p.carrier_mass,
+        inertia: p.carrier_inertia,
+        position: Vector2::new(q[0], q[1]),
+        velocity: Vector2::new(qd[0], qd[1]),
+        angle: q[TH0],
+        rate: qd[TH0],
+    };
+    let mut out = [carrier; 7];
+    for side in [Side::Left, Side::Right] {
+        let frame = ArmFrame::new(p, q, side);
+        let rates = arm_rates(qd, side);
+        for k in 1..=3 {
+            let li = side.first_link() + k - 1;
+            let r = frame.point(k, &p.com_offset(li));
+            out[1 + li] = BodyState {
+                mass: p.links[li].mass,
+                inertia: p.links[li].inertia,
+                position: r,
+                velocity: frame.point_jacobian(k, &r) * qd,
+                angle: frame.angle[k],
+                rate: rates[k],
+            };
+        }
+    }
+    out
+}

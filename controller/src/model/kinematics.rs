@@ -1,0 +1,221 @@
+//! Planar forward kinematics of the carrier, both arms and the target.
+//!
+//! Every point of interest lies on a serial chain of rigid bodies with relative revolute
+//! coordinates: carrier (angle `th0`), then links 1-3 (left) or 4-6 (right). For such a
+//! chain the Jacobian column of an angle coordinate is the perpendicular of the lever arm
+//! from that coordinate's pivot, and the acceleration bias `J' q'` is the sum of the
+//! centripetal terms `-w_i^2 (next_i - pivot_i)` of the bodies on the path. Both are
+//! checked against finite differences in the tests.
+
+use nalgebra::{SMatrix, SVector, Vector2, Vector3};
+
+use super::params::Params;
+use crate::real::Real;
+
+/// Robot generalized coordinates `q = [x0, y0, th0, th1..th6]` (paper Eq. 1).
+pub type RobotVector<T> = SVector<T, 9>;
+/// Target coordinates `qt = [xt, yt, tht]`.
+pub type TargetVector<T> = Vector3<T>;
+/// A 2x9 point Jacobian with respect to `q`.
+pub type PointJacobian<T> = SMatrix<T, 2, 9>;
+
+/// Index of `th0` in `q`.
+pub const TH0: usize = 2;
+
+/// Which arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Side {
+    /// Links 1-3, joints `th1..th3`, shoulder O1.
+    Left,
+    /// Links 4-6, joints `th4..th6`, shoulder O4.
+    Right,
+}
+
+impl Side {
+    /// Index in `q` of this arm's first joint angle.
+    pub const fn first_joint(self) -> usize {
+        match self {
+            Side::Left => 3,
+            Side::Right => 6,
+        }
+    }
+    /// Index in `Params::links` of this arm's first link.
+    pub const fn first_link(self) -> usize {
+        match self {
+            Side::Left => 0,
+            Side::Right => 3,
+        }
+    }
+}
+
+/// Unit vector at angle `a`.
+#[inline]
+pub fn unit<T: Real>(a: T) -> Vector2<T> {
+    Vector2::new(a.cos(), a.sin())
+}
+
+/// `v` rotated by +90 degrees (`k x v` in the plane).
+#[inline]
+pub fn perp<T: Real>(v: &Vector2<T>) -> Vector2<T> {
+    Vector2::new(-v.y, v.x)
+}
+
+/// `a x b` (z component).
+#[inline]
+pub fn cross<T: Real>(a: &Vector2<T>, b: &Vector2<T>) -> T {
+    a.x * b.y - a.y * b.x
+}
+
+/// Vector `r` given in a frame at angle `a`, expressed in the parent frame.
+#[inline]
+pub fn rotate<T: Real>(a: T, r: &Vector2<T>) -> Vector2<T> {
+    let (s, co) = (a.sin(), a.cos());
+    Vector2::new(co * r.x - s * r.y, s * r.x + co * r.y)
+}
+
+/// Absolute angles and joint positions of one arm at one configuration.
+///
+/// Body 0 is the carrier, bodies 1-3 the arm's links. `pivot[0]` is the carrier centroid
+/// O0, `pivot[k]` the proximal joint of link k, `pivot[4]` the end of link 3 (the
+/// end-effector).
+#[derive(Clone, Copy, Debug)]
+pub struct ArmFrame<T: Real> {
+    /// Which arm.
+    pub side: Side,
+    /// Absolute angle of body k (k = 0 carrier, 1..3 links).
+    pub angle: [T; 4],
+    /// Pivots: O0, shoulder, elbow, wrist, end-effector.
+    pub pivot: [Vector2<T>; 5],
+}
+
+impl<T: Real> ArmFrame<T> {
+    /// Forward kinematics of one arm.
+    pub fn new(p: &Params<T>, q: &RobotVector<T>, side: Side) -> Self {
+        let j = side.first_joint();
+        let l = side.first_link();
+        let mount = match side {
+            Side::Left => p.mount_angle_left,
+            Side::Right => p.mount_angle_right,
+        };
+        let a0 = q[TH0];
+        let a1 = a0 + q[j];
+        let a2 = a1 + q[j + 1];
+        let a3 = a2 + q[j + 2];
+        let o0 = Vector2::new(q[0], q[1]);
+        let p1 = o0 + unit(a0 + mount) * p.mount_radius;
+        let p2 = p1 + unit(a1) * p.links[l].length;
+        let p3 = p2 + unit(a2) * p.links[l + 1].length;
+        let p4 = p3 + unit(a3) * p.links[l + 2].length;
+        Self {
+            side,
+            angle: [a0, a1, a2, a3],
+            pivot: [o0, p1, p2, p3, p4],
+        }
+    }
+
+    /// The end-effector (end of the arm's last link).
+    pub fn end_effector(&self) -> Vector2<T> {
+        self.pivot[4]
+    }
+
+    /// Position of a point fixed in body `k` (0..=3), given by its offset from the body's
+    /// pivot in the body's own frame.
+    pub fn point(&self, k: usize, offset: &Vector2<T>) -> Vector2<T> {
+        let k = k.min(3);
+        self.pivot[k] + rotate(self.angle[k], offset)
+    }
+
+    /// Jacobian of the world point `r` fixed in body `k` with respect to `q` (2x9).
+    pub fn point_jacobian(&self, k: usize, r: &Vector2<T>) -> PointJacobian<T> {
+        let k = k.min(3);
+        let mut jac = PointJacobian::zeros();
+        jac[(0, 0)] = T::one();
+        jac[(1, 1)] = T::one();
+        let col = |i: usize| {
+            if i == 0 {
+                TH0
+            } else {
+                self.side.first_joint() + i - 1
+            }
+        };
+        for i in 0..=k {
+            let lever = perp(&(r - self.pivot[i]));
+            jac[(0, col(i))] = lever.x;
+            jac[(1, col(i))] = lever.y;
+        }
+        jac
+    }
+
+    /// Acceleration bias `J' q'` of the world point `r` fixed in body `k`, from the bodies'
+    /// absolute angular rates (see [`arm_rates`]).
+    pub fn point_bias(&self, rates: &[T; 4], k: usize, r: &Vector2<T>) -> Vector2<T> {
+        let k = k.min(3);
+        let mut a = Vector2::zeros();
+        for i in 0..=k {
+            let next = if i == k { *r } else { self.pivot[i + 1] };
+            a -= (next - self.pivot[i]) * (rates[i] * rates[i]);
+        }
+        a
+    }
+}
+
+/// Absolute angular rates of the carrier and the arm's three links.
+pub fn arm_rates<T: Real>(qd: &RobotVector<T>, side: Side) -> [T; 4] {
+    let j = side.first_joint();
+    let w0 = qd[TH0];
+    let w1 = w0 + qd[j];
+    let w2 = w1 + qd[j + 1];
+    [w0, w1, w2, w2 + qd[j + 2]]
+}
+
+/// Row `k` of the angular Jacobian: `w_k = sum` of the rates of `th0` and the arm's joints
+/// up to link `k` (k = 0 carrier, 1..=3 links).
+pub fn angular_jacobian<T: Real>(side: Side, k: usize) -> SMatrix<T, 1, 9> {
+    let mut row = SMatrix::<T, 1, 9>::zeros();
+    row[TH0] = T::one();
+    for i in 1..=k.min(3) {
+        row[side.first_joint() + i - 1] = T::one();
+    }
+    row
+}
+
+/// A point fixed in the target at body offset `b`: world position.
+pub fn target_point<T: Real>(qt: &TargetVector<T>, b: &Vector2<T>) -> Vector2<T> {
+    Vector2::new(qt.x, qt.y) + rotate(qt.z, b)
+}
+
+/// Jacobian (2x3) of the target point at body offset `b` with respect to `qt`.
+pub fn target_point_jacobian<T: Real>(qt: &TargetVector<T>, b: &Vector2<T>) -> SMatrix<T, 2, 3> {
+    let lever = perp(&rotate(qt.z, b));
+    SMatrix::<T, 2, 3>::new(T::one(), T::zero(), lever.x, T::zero(), T::one(), lever.y)
+}
+
+/// Acceleration bias of the target point at body offset `b` (centripetal).
+pub fn target_point_bias<T: Real>(
+    qt: &TargetVector<T>,
+    qtd: &TargetVector<T>,
+    b: &Vector2<T>,
+) -> Vector2<T> {
+    -rotate(qt.z, b) * (qtd.z * qtd.z)
+}
+
+/// Body offsets of the target's special points.
+impl<T: Real> Params<T> {
+    /// Left grip point in the target frame, `(-dL, 0)`.
+    pub fn grip_left_offset(&self) -> Vector2<T> {
+        Vector2::new(-self.grip_left, T::zero())
+    }
+    /// Right grip point in the target frame, `(+dR, 0)`.
+    pub fn grip_right_offset(&self) -> Vector2<T> {
+        Vector2::new(self.grip_right, T::zero())
+    }
+    /// Plug tip `Bt` in the target frame, `(0, -lp)`.
+    pub fn plug_offset(&self) -> Vector2<T> {
+        Vector2::new(T::zero(), -self.plug_length)
+    }
+    /// Offset of link `k` centre of mass in its own frame.
+    pub fn com_offset(&self, link: usize) -> Vector2<T> {
+        Vector2::new(self.links[link.min(5)].com, T::zero())
+    }
+}

@@ -1,0 +1,120 @@
+//! Task space of the plug tip (paper Eqs. 14-18).
+//!
+//! `X = [th0, xBt, yBt, thBt]`: carrier attitude, plug tip `Bt` in the carrier frame, and
+//! the target attitude relative to the carrier `thBt = th1 + th2 + th3`. Then
+//! `X' = JBt qc'`, `MX = JBt^-T Mc JBt^-1`, and the bias
+//! `CX X' = JBt^-T (bc - Mc JBt^-1 JBt' qc')`, so that `MX X'' + CX X' = JBt^-T tauc`.
+
+use nalgebra::{Matrix4, Vector2, Vector4};
+
+use super::closure::ModelError;
+use super::kinematics::{arm_rates, ArmFrame, RobotVector, Side};
+use super::params::Params;
+use super::reduced::{ReducedModel, ReducedVector};
+use crate::real::{c, Real};
+
+/// Task vector `X = [th0, xBt, yBt, thBt]`.
+pub type TaskVector<T> = Vector4<T>;
+
+/// Relative threshold on the arm's elbow singularity for `JBt` (`|sin th2|`).
+pub const TASK_SINGULAR_SIN: f64 = 1e-9;
+
+/// The left arm in the carrier frame: `q` with the carrier pose zeroed.
+fn carrier_frame_arm<T: Real>(p: &Params<T>, q: &RobotVector<T>) -> ArmFrame<T> {
+    let mut rel = *q;
+    rel[0] = T::zero();
+    rel[1] = T::zero();
+    rel[2] = T::zero();
+    ArmFrame::new(p, &rel, Side::Left)
+}
+
+/// Plug tip offset in the frame of link 3 (link 3 is parallel to the target x axis).
+fn tip_offset<T: Real>(p: &Params<T>) -> Vector2<T> {
+    Vector2::new(p.links[2].length + p.grip_left, -p.plug_length)
+}
+
+/// `X` at a configuration.
+pub fn task_vector<T: Real>(p: &Params<T>, q: &RobotVector<T>) -> TaskVector<T> {
+    let arm = carrier_frame_arm(p, q);
+    let tip = arm.point(3, &tip_offset(p));
+    Vector4::new(q[2], tip.x, tip.y, q[3] + q[4] + q[5])
+}
+
+/// `JBt` (4x4) at a configuration and `JBt' qc'` at a velocity.
+pub fn task_jacobian<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+) -> (Matrix4<T>, TaskVector<T>) {
+    let arm = carrier_frame_arm(p, q);
+    let tip = arm.point(3, &tip_offset(p));
+    let jp = arm.point_jacobian(3, &tip);
+    let mut rel_qd = *qd;
+    rel_qd[2] = T::zero();
+    let a = arm.point_bias(&arm_rates(&rel_qd, Side::Left), 3, &tip);
+    let (o, z) = (T::one(), T::zero());
+    let j = Matrix4::new(
+        o,
+        z,
+        z,
+        z,
+        z,
+        jp[(0, 3)],
+        jp[(0, 4)],
+        jp[(0, 5)],
+        z,
+        jp[(1, 3)],
+        jp[(1, 4)],
+        jp[(1, 5)],
+        z,
+        o,
+        o,
+        o,
+    );
+    (j, Vector4::new(z, a.x, a.y, z))
+}
+
+/// Task-space model at one state.
+#[derive(Clone, Copy, Debug)]
+pub struct TaskModel<T: Real> {
+    /// `X`.
+    pub x: TaskVector<T>,
+    /// `X' = JBt qc'`.
+    pub xd: TaskVector<T>,
+    /// `JBt`.
+    pub jacobian: Matrix4<T>,
+    /// `JBt^-1`.
+    pub jacobian_inv: Matrix4<T>,
+    /// `JBt' qc'`.
+    pub jacobian_bias: TaskVector<T>,
+    /// `MX` (Eq. 18).
+    pub mass: Matrix4<T>,
+    /// `CX X'` (Eq. 18).
+    pub bias: TaskVector<T>,
+}
+
+/// Maps the reduced model to task space.
+pub fn task_model<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+    reduced: &ReducedModel<T>,
+) -> Result<TaskModel<T>, ModelError> {
+    let (jacobian, jacobian_bias) = task_jacobian(p, q, qd);
+    let sin2 = jacobian.determinant() / (p.links[0].length * p.links[1].length);
+    if !(sin2.abs() > c::<T>(TASK_SINGULAR_SIN)) {
+        return Err(ModelError::Singular);
+    }
+    let jacobian_inv = jacobian.try_inverse().ok_or(ModelError::Singular)?;
+    let jinv_t = jacobian_inv.transpose();
+    let qcd: ReducedVector<T> = qd.fixed_rows::<4>(2).into_owned();
+    Ok(TaskModel {
+        x: task_vector(p, q),
+        xd: jacobian * qcd,
+        jacobian,
+        jacobian_inv,
+        jacobian_bias,
+        mass: jinv_t * reduced.mc * jacobian_inv,
+        bias: jinv_t * (reduced.bc - reduced.mc * jacobian_inv * jacobian_bias),
+    })
+}

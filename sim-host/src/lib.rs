@@ -1,0 +1,2 @@
+//! Host simulator for the dual-arm docking mission.
+pub mod plant;

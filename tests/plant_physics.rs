@@ -1,0 +1,187 @@
+//! Verification of the true plant: conservation laws in free drift and through the capture
+//! impact and contact, lock residuals, and agreement with the controller's reduced model
+//! (two independent formulations of the same constrained dynamics).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use common::{random_closed_state, rel_err, rng, uniform};
+use controller::model::{reduced_model, RobotVector, Torques};
+use sim_host::plant::{
+    default_target_velocity, paper_capture_configuration, Environment, Invariants, Plant,
+    PlantConfig, PlantError,
+};
+
+fn captured(config: PlantConfig) -> Plant {
+    Plant::capture(
+        config,
+        &paper_capture_configuration(),
+        &RobotVector::zeros(),
+        &default_target_velocity(),
+    )
+    .unwrap()
+    .0
+}
+
+fn momentum_scale(i: &Invariants) -> (f64, f64) {
+    (i.linear[0].hypot(i.linear[1]), i.angular.abs())
+}
+
+#[test]
+fn free_drift_conserves_momentum_and_energy_and_holds_the_locks_for_10_s() {
+    let mut plant = captured(PlantConfig::default());
+    let start = plant.invariants();
+    let (p_scale, l_scale) = momentum_scale(&start);
+    let e0 = start.kinetic + start.potential;
+    assert!(
+        p_scale > 1.0 && l_scale > 1.0,
+        "post-capture state must move: {start:?}"
+    );
+    let mut worst = [0.0f64; 4];
+    for _ in 0..10_000 {
+        plant.step(&[0.0; 7]).unwrap();
+        let inv = plant.invariants();
+        let dp = (inv.linear[0] - start.linear[0]).hypot(inv.linear[1] - start.linear[1]) / p_scale;
+        let dl = (inv.angular - start.angular).abs() / l_scale;
+        let de = ((inv.kinetic + inv.potential) - e0).abs() / e0;
+        let g = plant.lock_residual();
+        worst = [
+            worst[0].max(dp),
+            worst[1].max(dl),
+            worst[2].max(de),
+            worst[3].max(g.amax()),
+        ];
+        assert!(dp < 1e-9, "linear momentum drift {dp}");
+        assert!(dl < 1e-9, "angular momentum drift {dl}");
+        assert!(de < 1e-6, "energy drift {de}");
+        assert!(
+            g.fixed_rows::<2>(0).amax() < 1e-9 && g.fixed_rows::<2>(3).amax() < 1e-9,
+            "lock position {g}"
+        );
+        assert!(g[2].abs() < 1e-9 && g[5].abs() < 1e-9, "lock angle {g}");
+    }
+    assert!((plant.time() - 10.0).abs() < 1e-9);
+    println!(
+        "worst relative drift: linear {:.2e}, angular {:.2e}, energy {:.2e}; lock {:.2e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+}
+
+#[test]
+fn capture_impact_conserves_momentum_and_does_not_add_energy() {
+    let (plant, report) = Plant::capture(
+        PlantConfig::default(),
+        &paper_capture_configuration(),
+        &RobotVector::zeros(),
+        &default_target_velocity(),
+    )
+    .unwrap();
+    let (b, a) = (report.before, report.after);
+    let (p_scale, l_scale) = momentum_scale(&b);
+    assert!((a.linear[0] - b.linear[0]).hypot(a.linear[1] - b.linear[1]) <= 1e-12 * p_scale);
+    assert!((a.angular - b.angular).abs() <= 1e-12 * l_scale);
+    assert!(
+        a.kinetic <= b.kinetic,
+        "impact added energy: {} -> {}",
+        b.kinetic,
+        a.kinetic
+    );
+    assert!(a.kinetic < 0.9 * b.kinetic, "a plastic impact dissipates");
+    // After the impact the velocities satisfy the locks.
+    assert!(plant.lock_velocity_residual().amax() < 1e-12);
+    // The paper's rounded mount angles: the right arm moves by under 0.1 degree.
+    let corr = report
+        .right_arm_correction
+        .iter()
+        .fold(0.0f64, |m, c| m.max(c.abs()));
+    assert!(corr > 0.0 && corr < 0.1f64.to_radians());
+    assert!(
+        report.residual_before[3..5].iter().any(|r| r.abs() > 1e-3),
+        "paper geometry is ~1.8 mm off"
+    );
+}
+
+#[test]
+fn reduced_model_predicts_the_plant_accelerations() {
+    let config = PlantConfig::default();
+    let p = config.params;
+    let mut r = rng(11);
+    for _ in 0..200 {
+        let (z, zd) = random_closed_state(&mut r, 0.4);
+        let plant = Plant::from_state(config, z, zd).unwrap();
+        let mut tau = [0.0; 7];
+        for t in &mut tau {
+            *t = uniform(&mut r, -30.0, 30.0);
+        }
+        let acc = plant.acceleration(plant.z(), plant.zd(), &tau).unwrap();
+        let red = reduced_model(&p, &plant.q(), &plant.qd()).unwrap();
+        let qcdd = red.reduced_acceleration(&Torques::from(tau)).unwrap();
+        let plant_qcdd = acc.zdd.fixed_rows::<4>(2).into_owned();
+        let e = rel_err(&qcdd, &plant_qcdd, 1.0);
+        assert!(e < 1e-8, "qc'' reduced {qcdd} vs plant {plant_qcdd}: {e}");
+        // And the cyclic coordinates from the full reduced model.
+        let qldd = red.independent_acceleration(&Torques::from(tau)).unwrap();
+        assert!(rel_err(&qldd, &acc.zdd.fixed_rows::<6>(0), 1.0) < 1e-8);
+    }
+}
+
+#[test]
+fn contact_is_an_internal_force_and_an_undamped_jack_stores_energy_losslessly() {
+    // Put the jack mouth above the tip so the plug starts 10 cm inside an undamped jack.
+    let config = PlantConfig {
+        environment: Environment {
+            stiffness: 80.0,
+            damping: 0.0,
+            mouth: 3.03,
+            depth: 0.4,
+        },
+        ..PlantConfig::default()
+    };
+    let mut plant = captured(config);
+    let start = plant.invariants();
+    let (p_scale, l_scale) = momentum_scale(&start);
+    let e0 = start.kinetic + start.potential;
+    let mut max_force: f64 = 0.0;
+    for _ in 0..3000 {
+        plant.step(&[0.0; 7]).unwrap();
+        let inv = plant.invariants();
+        max_force = max_force.max(plant.last().unwrap().contact.force);
+        assert!(
+            (inv.linear[0] - start.linear[0]).hypot(inv.linear[1] - start.linear[1])
+                < 1e-9 * p_scale
+        );
+        assert!((inv.angular - start.angular).abs() < 1e-9 * l_scale);
+        assert!(
+            ((inv.kinetic + inv.potential) - e0).abs() < 1e-6 * e0,
+            "energy {inv:?}"
+        );
+    }
+    assert!(
+        max_force > 5.0,
+        "the contact must have acted: {max_force} N"
+    );
+}
+
+#[test]
+fn plant_refuses_non_finite_torques_and_states() {
+    let mut plant = captured(PlantConfig::default());
+    let before = *plant.z();
+    assert_eq!(
+        plant.step(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        Err(PlantError::NonFinite)
+    );
+    assert_eq!(
+        *plant.z(),
+        before,
+        "a refused step must not change the state"
+    );
+    let mut q = paper_capture_configuration();
+    q[0] = f64::INFINITY;
+    assert!(Plant::capture(
+        PlantConfig::default(),
+        &q,
+        &RobotVector::zeros(),
+        &default_target_velocity()
+    )
+    .is_err());
+}
