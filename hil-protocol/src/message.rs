@@ -1,0 +1,792 @@
+//! Message types and the encoding of their payloads.
+//!
+//! Every payload has a fixed layout (little-endian, no padding) and, except for
+//! [`ConfigSetBatch`], a fixed length. `docs/PROTOCOL.md` gives the byte offsets.
+
+use crate::wire::{Overflow, Reader, Underflow, Writer};
+use crate::{DecodeError, EncodeError};
+
+/// Message type identifiers (header byte 1).
+///
+/// The two precisions of the periodic frames are distinct types, so a decoder
+/// never has to guess the layout from the length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum MessageType {
+    /// Version handshake request.
+    Hello = 0x01,
+    /// Version handshake answer.
+    HelloAck = 0x02,
+    /// Set one configuration parameter.
+    ConfigSet = 0x10,
+    /// Set up to [`CONFIG_BATCH_MAX`] configuration parameters.
+    ConfigSetBatch = 0x11,
+    /// Apply the parameters set since the last commit.
+    ConfigCommit = 0x12,
+    /// Positive answer to a configuration message.
+    ConfigAck = 0x13,
+    /// Change the controller mode.
+    ModeCommand = 0x20,
+    /// Sensor frame, f32 fields (UART).
+    SensorFrameF32 = 0x30,
+    /// Sensor frame, f64 fields (pipe/TCP, bit-exact).
+    SensorFrameF64 = 0x31,
+    /// Actuator command, f32 fields (UART).
+    ActuatorCommandF32 = 0x40,
+    /// Actuator command, f64 fields (pipe/TCP, bit-exact).
+    ActuatorCommandF64 = 0x41,
+    /// Decimated controller telemetry.
+    Telemetry = 0x50,
+    /// Liveness and error-counter snapshot.
+    Heartbeat = 0x60,
+    /// Negative answer with a reason code.
+    Nack = 0x7F,
+}
+
+impl MessageType {
+    /// Every defined type, in identifier order.
+    pub const ALL: [MessageType; 14] = [
+        Self::Hello,
+        Self::HelloAck,
+        Self::ConfigSet,
+        Self::ConfigSetBatch,
+        Self::ConfigCommit,
+        Self::ConfigAck,
+        Self::ModeCommand,
+        Self::SensorFrameF32,
+        Self::SensorFrameF64,
+        Self::ActuatorCommandF32,
+        Self::ActuatorCommandF64,
+        Self::Telemetry,
+        Self::Heartbeat,
+        Self::Nack,
+    ];
+
+    /// Parses a header type byte.
+    pub const fn from_u8(byte: u8) -> Option<Self> {
+        Some(match byte {
+            0x01 => Self::Hello,
+            0x02 => Self::HelloAck,
+            0x10 => Self::ConfigSet,
+            0x11 => Self::ConfigSetBatch,
+            0x12 => Self::ConfigCommit,
+            0x13 => Self::ConfigAck,
+            0x20 => Self::ModeCommand,
+            0x30 => Self::SensorFrameF32,
+            0x31 => Self::SensorFrameF64,
+            0x40 => Self::ActuatorCommandF32,
+            0x41 => Self::ActuatorCommandF64,
+            0x50 => Self::Telemetry,
+            0x60 => Self::Heartbeat,
+            0x7F => Self::Nack,
+            _ => return None,
+        })
+    }
+
+    /// Largest payload length of this type.
+    pub const fn max_payload_len(self) -> usize {
+        match self {
+            Self::Hello | Self::HelloAck => HELLO_LEN,
+            Self::ConfigSet => CONFIG_ENTRY_LEN,
+            Self::ConfigSetBatch => config_batch_len(CONFIG_BATCH_MAX),
+            Self::ConfigCommit => CONFIG_COMMIT_LEN,
+            Self::ConfigAck => CONFIG_ACK_LEN,
+            Self::ModeCommand => MODE_COMMAND_LEN,
+            Self::SensorFrameF32 => SENSOR_F32_LEN,
+            Self::SensorFrameF64 => SENSOR_F64_LEN,
+            Self::ActuatorCommandF32 => ACTUATOR_F32_LEN,
+            Self::ActuatorCommandF64 => ACTUATOR_F64_LEN,
+            Self::Telemetry => TELEMETRY_LEN,
+            Self::Heartbeat => HEARTBEAT_LEN,
+            Self::Nack => NACK_LEN,
+        }
+    }
+
+    /// Whether `len` is a valid payload length for this type.
+    pub const fn accepts_len(self, len: usize) -> bool {
+        match self {
+            // 1 count byte + 1..=CONFIG_BATCH_MAX entries.
+            Self::ConfigSetBatch => {
+                len >= config_batch_len(1)
+                    && len <= config_batch_len(CONFIG_BATCH_MAX)
+                    && (len - 1) % CONFIG_ENTRY_LEN == 0
+            }
+            _ => len == self.max_payload_len(),
+        }
+    }
+
+    /// Hello and HelloAck keep this layout in every protocol version, so they
+    /// are delivered even when the header version differs (that is how a
+    /// mismatch is detected and answered).
+    pub const fn is_handshake(self) -> bool {
+        matches!(self, Self::Hello | Self::HelloAck)
+    }
+}
+
+/// Payload length of [`Hello`] / HelloAck.
+pub const HELLO_LEN: usize = 10;
+/// Payload length of ConfigSet (one [`ConfigEntry`]).
+pub const CONFIG_ENTRY_LEN: usize = 10;
+/// Most entries in one [`ConfigSetBatch`].
+pub const CONFIG_BATCH_MAX: usize = 16;
+/// Payload length of [`ConfigCommit`].
+pub const CONFIG_COMMIT_LEN: usize = 2;
+/// Payload length of [`ConfigAck`].
+pub const CONFIG_ACK_LEN: usize = 3;
+/// Payload length of ModeCommand.
+pub const MODE_COMMAND_LEN: usize = 1;
+/// Payload length of SensorFrameF32.
+pub const SENSOR_F32_LEN: usize = SensorFrame::<f32>::LEN;
+/// Payload length of SensorFrameF64.
+pub const SENSOR_F64_LEN: usize = SensorFrame::<f64>::LEN;
+/// Payload length of ActuatorCommandF32.
+pub const ACTUATOR_F32_LEN: usize = ActuatorCommand::<f32>::LEN;
+/// Payload length of ActuatorCommandF64.
+pub const ACTUATOR_F64_LEN: usize = ActuatorCommand::<f64>::LEN;
+/// Payload length of [`Telemetry`].
+pub const TELEMETRY_LEN: usize = 88;
+/// Payload length of [`Heartbeat`].
+pub const HEARTBEAT_LEN: usize = 20;
+/// Payload length of [`Nack`].
+pub const NACK_LEN: usize = 4;
+
+/// Payload length of a [`ConfigSetBatch`] with `n` entries.
+pub const fn config_batch_len(n: usize) -> usize {
+    1 + n * CONFIG_ENTRY_LEN
+}
+
+/// Largest payload of any message type.
+pub const MAX_PAYLOAD_LEN: usize = {
+    let mut max = 0;
+    let mut i = 0;
+    while i < MessageType::ALL.len() {
+        let len = MessageType::ALL[i].max_payload_len();
+        if len > max {
+            max = len;
+        }
+        i += 1;
+    }
+    max
+};
+
+/// Floating-point precision of the periodic frames: `f32` (UART) or `f64`
+/// (bit-exact links). Sealed: only these two implement it.
+pub trait WireFloat: sealed::Sealed + Copy + Default + PartialEq + core::fmt::Debug {
+    /// Bytes on the wire.
+    const SIZE: usize;
+}
+
+impl WireFloat for f32 {
+    const SIZE: usize = 4;
+}
+
+impl WireFloat for f64 {
+    const SIZE: usize = 8;
+}
+
+mod sealed {
+    use crate::wire::{Overflow, Reader, Underflow, Writer};
+
+    pub trait Sealed: Sized {
+        fn put(self, w: &mut Writer<'_>) -> Result<(), Overflow>;
+        fn get(r: &mut Reader<'_>) -> Result<Self, Underflow>;
+    }
+
+    impl Sealed for f32 {
+        fn put(self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+            w.f32(self)
+        }
+        fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+            r.f32()
+        }
+    }
+
+    impl Sealed for f64 {
+        fn put(self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+            w.f64(self)
+        }
+        fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+            r.f64()
+        }
+    }
+}
+
+fn put_all<T: WireFloat>(w: &mut Writer<'_>, values: &[T]) -> Result<(), Overflow> {
+    values.iter().try_for_each(|v| v.put(w))
+}
+
+fn get_array<T: WireFloat, const N: usize>(r: &mut Reader<'_>) -> Result<[T; N], Underflow> {
+    let mut out = [T::default(); N];
+    for slot in &mut out {
+        *slot = T::get(r)?;
+    }
+    Ok(out)
+}
+
+/// Role of the node sending a [`Hello`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Role {
+    /// The simulator (plant side).
+    Host = 1,
+    /// The flight controller.
+    Controller = 2,
+}
+
+impl Role {
+    /// Parses a role byte.
+    pub const fn from_u8(byte: u8) -> Option<Self> {
+        match byte {
+            1 => Some(Self::Host),
+            2 => Some(Self::Controller),
+            _ => None,
+        }
+    }
+}
+
+/// Capability bits carried in [`Hello::capabilities`]. Undefined bits are sent
+/// as 0 and ignored on reception.
+pub mod capability {
+    /// The node accepts and sends the f64 frame variants.
+    pub const F64_FRAMES: u32 = 1 << 0;
+    /// The node sends (controller) or consumes (host) [`Telemetry`](super::Telemetry).
+    pub const TELEMETRY: u32 = 1 << 1;
+    /// The node accepts ConfigSetBatch.
+    pub const CONFIG_BATCH: u32 = 1 << 2;
+}
+
+/// Payload of Hello and HelloAck: the version handshake.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Hello {
+    /// Protocol version the sender speaks ([`crate::PROTOCOL_VERSION`]).
+    pub protocol_version: u8,
+    /// Who is sending.
+    pub role: Role,
+    /// [`capability`] bits.
+    pub capabilities: u32,
+    /// Opaque build identifier (e.g. the first 4 bytes of the commit hash).
+    pub build_id: u32,
+}
+
+impl Hello {
+    /// Whether the peer speaks this crate's protocol version.
+    pub const fn is_compatible(&self) -> bool {
+        self.protocol_version == crate::PROTOCOL_VERSION
+    }
+}
+
+/// One configuration parameter: the payload of ConfigSet and an element of
+/// [`ConfigSetBatch`]. The key table belongs to the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ConfigEntry {
+    /// Parameter key.
+    pub key: u16,
+    /// New value, SI units as the key table defines. Not validated here.
+    pub value: f64,
+}
+
+/// Several configuration parameters in one frame.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ConfigSetBatch {
+    /// 1..=[`CONFIG_BATCH_MAX`] entries; an empty batch does not encode.
+    pub entries: heapless::Vec<ConfigEntry, CONFIG_BATCH_MAX>,
+}
+
+/// Applies the parameters set since the previous commit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct ConfigCommit {
+    /// Number of entries the host sent since the previous commit; a controller
+    /// that received a different number answers Nack(Inconsistent).
+    pub count: u16,
+}
+
+/// Positive answer to ConfigSet, ConfigSetBatch or ConfigCommit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct ConfigAck {
+    /// Type byte of the acknowledged message.
+    pub ref_type: u8,
+    /// Sequence number of the acknowledged frame.
+    pub ref_seq: u16,
+}
+
+/// Controller modes requested by ModeCommand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Mode {
+    /// Close the loop.
+    Enable = 1,
+    /// Open the loop, zero torque.
+    Disable = 2,
+    /// Clear state and faults, then Disable.
+    Reset = 3,
+    /// Safe mode (also entered by the controller on its own, e.g. watchdog).
+    Safe = 4,
+}
+
+impl Mode {
+    /// Parses a mode byte.
+    pub const fn from_u8(byte: u8) -> Option<Self> {
+        match byte {
+            1 => Some(Self::Enable),
+            2 => Some(Self::Disable),
+            3 => Some(Self::Reset),
+            4 => Some(Self::Safe),
+            _ => None,
+        }
+    }
+}
+
+/// Host -> controller, once per 1 ms step.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SensorFrame<T: WireFloat> {
+    /// Step index; time = k * 1 ms.
+    pub k: u32,
+    /// Generalized positions (m or rad).
+    pub q: [T; 9],
+    /// Generalized velocities (m/s or rad/s).
+    pub qd: [T; 9],
+    /// Measured contact force (N).
+    pub fe: T,
+}
+
+impl<T: WireFloat> SensorFrame<T> {
+    /// Payload length.
+    pub const LEN: usize = 4 + 19 * T::SIZE;
+
+    fn put(&self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+        w.u32(self.k)?;
+        put_all(w, &self.q)?;
+        put_all(w, &self.qd)?;
+        self.fe.put(w)
+    }
+
+    fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+        Ok(Self {
+            k: r.u32()?,
+            q: get_array(r)?,
+            qd: get_array(r)?,
+            fe: T::get(r)?,
+        })
+    }
+}
+
+/// Bits of [`ActuatorCommand::flags`].
+pub mod status_flags {
+    /// The control loop is closed.
+    pub const ENABLED: u16 = 1 << 0;
+    /// At least one torque was clipped to its limit.
+    pub const SATURATED: u16 = 1 << 1;
+    /// The controller is in safe mode.
+    pub const SAFE_MODE: u16 = 1 << 2;
+    /// Safe mode was entered because sensor frames stopped (watchdog).
+    pub const WATCHDOG: u16 = 1 << 3;
+    /// Parameters were set but not committed yet.
+    pub const CONFIG_PENDING: u16 = 1 << 4;
+}
+
+/// Controller -> host, once per step, answering the sensor frame with the same `k`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ActuatorCommand<T: WireFloat> {
+    /// Echo of [`SensorFrame::k`].
+    pub k: u32,
+    /// Joint torques (N m).
+    pub tau: [T; 7],
+    /// Controller stage (defined by the controller).
+    pub stage: u8,
+    /// [`status_flags`] bits.
+    pub flags: u16,
+    /// Fault bits (defined by the controller).
+    pub faults: u32,
+    /// Funnel margin (dimensionless, > 0 inside the funnel).
+    pub funnel_margin: T,
+}
+
+impl<T: WireFloat> ActuatorCommand<T> {
+    /// Payload length.
+    pub const LEN: usize = 4 + 7 * T::SIZE + 1 + 2 + 4 + T::SIZE;
+
+    fn put(&self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+        w.u32(self.k)?;
+        put_all(w, &self.tau)?;
+        w.u8(self.stage)?;
+        w.u16(self.flags)?;
+        w.u32(self.faults)?;
+        self.funnel_margin.put(w)
+    }
+
+    fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+        Ok(Self {
+            k: r.u32()?,
+            tau: get_array(r)?,
+            stage: r.u8()?,
+            flags: r.u16()?,
+            faults: r.u32()?,
+            funnel_margin: T::get(r)?,
+        })
+    }
+}
+
+/// Decimated controller telemetry (controller -> host), f32 only.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Telemetry {
+    /// Step index of the sample.
+    pub k: u32,
+    /// Tracking error.
+    pub e: [f32; 4],
+    /// Funnel width.
+    pub mu: f32,
+    /// Sliding surface.
+    pub s: [f32; 4],
+    /// Norm of the disturbance estimate.
+    pub w_norm: f32,
+    /// Task-space state.
+    pub x: [f32; 4],
+    /// Commanded task-space state.
+    pub xc: [f32; 4],
+    /// Measured contact force (N).
+    pub fe: f32,
+    /// Desired contact force (N).
+    pub fd: f32,
+    /// Cost of the control step (cycles or instructions, controller-defined).
+    pub step_cost: u32,
+}
+
+impl Telemetry {
+    fn put(&self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+        w.u32(self.k)?;
+        put_all(w, &self.e)?;
+        w.f32(self.mu)?;
+        put_all(w, &self.s)?;
+        w.f32(self.w_norm)?;
+        put_all(w, &self.x)?;
+        put_all(w, &self.xc)?;
+        w.f32(self.fe)?;
+        w.f32(self.fd)?;
+        w.u32(self.step_cost)
+    }
+
+    fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+        Ok(Self {
+            k: r.u32()?,
+            e: get_array(r)?,
+            mu: r.f32()?,
+            s: get_array(r)?,
+            w_norm: r.f32()?,
+            x: get_array(r)?,
+            xc: get_array(r)?,
+            fe: r.f32()?,
+            fd: r.f32()?,
+            step_cost: r.u32()?,
+        })
+    }
+}
+
+/// Liveness message, either direction, with a snapshot of the sender's
+/// receive counters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct Heartbeat {
+    /// Milliseconds (= steps) since the sender started; wraps.
+    pub uptime_ms: u32,
+    /// [`Counters::frames_ok`](crate::Counters::frames_ok) of the sender's decoder.
+    pub frames_ok: u32,
+    /// [`Counters::rejected`](crate::Counters::rejected) of the sender's decoder.
+    pub frames_rejected: u32,
+    /// [`Counters::seq_gaps`](crate::Counters::seq_gaps) of the sender's decoder.
+    pub seq_gaps: u32,
+    /// [`Counters::seq_duplicates`](crate::Counters::seq_duplicates) of the sender's decoder.
+    pub seq_duplicates: u32,
+}
+
+impl Heartbeat {
+    /// Builds a heartbeat from a decoder's counters.
+    pub fn from_counters(uptime_ms: u32, c: &crate::Counters) -> Self {
+        Self {
+            uptime_ms,
+            frames_ok: c.frames_ok,
+            frames_rejected: c.rejected(),
+            seq_gaps: c.seq_gaps,
+            seq_duplicates: c.seq_duplicates,
+        }
+    }
+}
+
+/// Why a request was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum NackReason {
+    /// ConfigSet key not in the controller's table.
+    UnknownKey = 1,
+    /// Value is NaN or infinite.
+    NonFinite = 2,
+    /// Value outside the key's allowed range.
+    OutOfRange = 3,
+    /// Values individually valid but jointly inconsistent, or ConfigCommit count mismatch.
+    Inconsistent = 4,
+    /// Controller cannot process the request now; retry later.
+    Busy = 5,
+    /// Request not allowed in the current mode (e.g. config while enabled).
+    NotInThisMode = 6,
+    /// Peer's protocol version is not supported.
+    VersionMismatch = 7,
+    /// Message type valid but not supported by this node (e.g. f64 frames on UART).
+    Unsupported = 8,
+}
+
+impl NackReason {
+    /// Parses a reason byte.
+    pub const fn from_u8(byte: u8) -> Option<Self> {
+        Some(match byte {
+            1 => Self::UnknownKey,
+            2 => Self::NonFinite,
+            3 => Self::OutOfRange,
+            4 => Self::Inconsistent,
+            5 => Self::Busy,
+            6 => Self::NotInThisMode,
+            7 => Self::VersionMismatch,
+            8 => Self::Unsupported,
+            _ => return None,
+        })
+    }
+}
+
+/// Negative answer to the frame `(ref_type, ref_seq)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Nack {
+    /// Type byte of the refused message.
+    pub ref_type: u8,
+    /// Sequence number of the refused frame.
+    pub ref_seq: u16,
+    /// Why.
+    pub reason: NackReason,
+}
+
+/// Every message of the protocol.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Message {
+    /// Handshake request.
+    Hello(Hello),
+    /// Handshake answer (same layout as Hello).
+    HelloAck(Hello),
+    /// Set one parameter.
+    ConfigSet(ConfigEntry),
+    /// Set several parameters.
+    ConfigSetBatch(ConfigSetBatch),
+    /// Apply parameters.
+    ConfigCommit(ConfigCommit),
+    /// Configuration accepted.
+    ConfigAck(ConfigAck),
+    /// Mode change.
+    ModeCommand(Mode),
+    /// Sensor frame, f32.
+    SensorFrameF32(SensorFrame<f32>),
+    /// Sensor frame, f64.
+    SensorFrameF64(SensorFrame<f64>),
+    /// Actuator command, f32.
+    ActuatorCommandF32(ActuatorCommand<f32>),
+    /// Actuator command, f64.
+    ActuatorCommandF64(ActuatorCommand<f64>),
+    /// Telemetry sample.
+    Telemetry(Telemetry),
+    /// Liveness.
+    Heartbeat(Heartbeat),
+    /// Refusal.
+    Nack(Nack),
+}
+
+impl Message {
+    /// The type identifier written in the header.
+    pub fn msg_type(&self) -> MessageType {
+        match self {
+            Self::Hello(_) => MessageType::Hello,
+            Self::HelloAck(_) => MessageType::HelloAck,
+            Self::ConfigSet(_) => MessageType::ConfigSet,
+            Self::ConfigSetBatch(_) => MessageType::ConfigSetBatch,
+            Self::ConfigCommit(_) => MessageType::ConfigCommit,
+            Self::ConfigAck(_) => MessageType::ConfigAck,
+            Self::ModeCommand(_) => MessageType::ModeCommand,
+            Self::SensorFrameF32(_) => MessageType::SensorFrameF32,
+            Self::SensorFrameF64(_) => MessageType::SensorFrameF64,
+            Self::ActuatorCommandF32(_) => MessageType::ActuatorCommandF32,
+            Self::ActuatorCommandF64(_) => MessageType::ActuatorCommandF64,
+            Self::Telemetry(_) => MessageType::Telemetry,
+            Self::Heartbeat(_) => MessageType::Heartbeat,
+            Self::Nack(_) => MessageType::Nack,
+        }
+    }
+
+    /// Payload length this message encodes to.
+    pub fn payload_len(&self) -> usize {
+        match self {
+            Self::ConfigSetBatch(b) => config_batch_len(b.entries.len()),
+            other => other.msg_type().max_payload_len(),
+        }
+    }
+
+    /// Writes the payload (no header, no CRC) into `out` and returns its length.
+    pub fn encode_payload(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
+        if let Self::ConfigSetBatch(b) = self {
+            if b.entries.is_empty() {
+                return Err(EncodeError::EmptyBatch);
+            }
+        }
+        let mut w = Writer::new(out);
+        self.put(&mut w)
+            .map_err(|Overflow| EncodeError::BufferTooSmall {
+                needed: self.payload_len(),
+            })?;
+        Ok(w.len())
+    }
+
+    fn put(&self, w: &mut Writer<'_>) -> Result<(), Overflow> {
+        match self {
+            Self::Hello(h) | Self::HelloAck(h) => {
+                w.u8(h.protocol_version)?;
+                w.u8(h.role as u8)?;
+                w.u32(h.capabilities)?;
+                w.u32(h.build_id)
+            }
+            Self::ConfigSet(e) => put_entry(w, e),
+            Self::ConfigSetBatch(b) => {
+                // The Vec capacity (16) fits in a u8.
+                w.u8(b.entries.len() as u8)?;
+                b.entries.iter().try_for_each(|e| put_entry(w, e))
+            }
+            Self::ConfigCommit(c) => w.u16(c.count),
+            Self::ConfigAck(a) => {
+                w.u8(a.ref_type)?;
+                w.u16(a.ref_seq)
+            }
+            Self::ModeCommand(m) => w.u8(*m as u8),
+            Self::SensorFrameF32(s) => s.put(w),
+            Self::SensorFrameF64(s) => s.put(w),
+            Self::ActuatorCommandF32(a) => a.put(w),
+            Self::ActuatorCommandF64(a) => a.put(w),
+            Self::Telemetry(t) => t.put(w),
+            Self::Heartbeat(h) => {
+                w.u32(h.uptime_ms)?;
+                w.u32(h.frames_ok)?;
+                w.u32(h.frames_rejected)?;
+                w.u32(h.seq_gaps)?;
+                w.u32(h.seq_duplicates)
+            }
+            Self::Nack(n) => {
+                w.u8(n.ref_type)?;
+                w.u16(n.ref_seq)?;
+                w.u8(n.reason as u8)
+            }
+        }
+    }
+
+    /// Parses a payload of type `ty`. The length must be valid for the type
+    /// ([`DecodeError::BadLength`]) and enumerated fields must hold defined
+    /// values ([`DecodeError::InvalidField`]).
+    pub fn decode_payload(ty: MessageType, payload: &[u8]) -> Result<Self, DecodeError> {
+        if !ty.accepts_len(payload.len()) {
+            return Err(DecodeError::BadLength {
+                msg_type: ty,
+                len: payload.len(),
+            });
+        }
+        let mut r = Reader::new(payload);
+        let msg = Self::get(ty, &mut r, payload.len())?;
+        // Lengths are checked above, so a leftover would be a layout bug; still
+        // report it rather than silently ignore bytes.
+        if r.remaining() != 0 {
+            return Err(DecodeError::BadLength {
+                msg_type: ty,
+                len: payload.len(),
+            });
+        }
+        Ok(msg)
+    }
+
+    fn get(ty: MessageType, r: &mut Reader<'_>, len: usize) -> Result<Self, DecodeError> {
+        let bad_len = |Underflow| DecodeError::BadLength { msg_type: ty, len };
+        let invalid = DecodeError::InvalidField { msg_type: ty };
+        Ok(match ty {
+            MessageType::Hello | MessageType::HelloAck => {
+                let protocol_version = r.u8().map_err(bad_len)?;
+                let role = Role::from_u8(r.u8().map_err(bad_len)?).ok_or(invalid)?;
+                let hello = Hello {
+                    protocol_version,
+                    role,
+                    capabilities: r.u32().map_err(bad_len)?,
+                    build_id: r.u32().map_err(bad_len)?,
+                };
+                if ty == MessageType::Hello {
+                    Self::Hello(hello)
+                } else {
+                    Self::HelloAck(hello)
+                }
+            }
+            MessageType::ConfigSet => Self::ConfigSet(get_entry(r).map_err(bad_len)?),
+            MessageType::ConfigSetBatch => {
+                let count = usize::from(r.u8().map_err(bad_len)?);
+                if config_batch_len(count) != r.remaining().saturating_add(1) {
+                    return Err(invalid);
+                }
+                let mut entries = heapless::Vec::new();
+                for _ in 0..count {
+                    let e = get_entry(r).map_err(bad_len)?;
+                    entries.push(e).map_err(|_| invalid)?;
+                }
+                Self::ConfigSetBatch(ConfigSetBatch { entries })
+            }
+            MessageType::ConfigCommit => Self::ConfigCommit(ConfigCommit {
+                count: r.u16().map_err(bad_len)?,
+            }),
+            MessageType::ConfigAck => Self::ConfigAck(ConfigAck {
+                ref_type: r.u8().map_err(bad_len)?,
+                ref_seq: r.u16().map_err(bad_len)?,
+            }),
+            MessageType::ModeCommand => {
+                Self::ModeCommand(Mode::from_u8(r.u8().map_err(bad_len)?).ok_or(invalid)?)
+            }
+            MessageType::SensorFrameF32 => {
+                Self::SensorFrameF32(SensorFrame::get(r).map_err(bad_len)?)
+            }
+            MessageType::SensorFrameF64 => {
+                Self::SensorFrameF64(SensorFrame::get(r).map_err(bad_len)?)
+            }
+            MessageType::ActuatorCommandF32 => {
+                Self::ActuatorCommandF32(ActuatorCommand::get(r).map_err(bad_len)?)
+            }
+            MessageType::ActuatorCommandF64 => {
+                Self::ActuatorCommandF64(ActuatorCommand::get(r).map_err(bad_len)?)
+            }
+            MessageType::Telemetry => Self::Telemetry(Telemetry::get(r).map_err(bad_len)?),
+            MessageType::Heartbeat => Self::Heartbeat(Heartbeat {
+                uptime_ms: r.u32().map_err(bad_len)?,
+                frames_ok: r.u32().map_err(bad_len)?,
+                frames_rejected: r.u32().map_err(bad_len)?,
+                seq_gaps: r.u32().map_err(bad_len)?,
+                seq_duplicates: r.u32().map_err(bad_len)?,
+            }),
+            MessageType::Nack => {
+                let ref_type = r.u8().map_err(bad_len)?;
+                let ref_seq = r.u16().map_err(bad_len)?;
+                let reason = NackReason::from_u8(r.u8().map_err(bad_len)?).ok_or(invalid)?;
+                Self::Nack(Nack {
+                    ref_type,
+                    ref_seq,
+                    reason,
+                })
+            }
+        })
+    }
+}
+
+fn put_entry(w: &mut Writer<'_>, e: &ConfigEntry) -> Result<(), Overflow> {
+    w.u16(e.key)?;
+    w.f64(e.value)
+}
+
+fn get_entry(r: &mut Reader<'_>) -> Result<ConfigEntry, Underflow> {
+    Ok(ConfigEntry {
+        key: r.u16()?,
+        value: r.f64()?,
+    })
+}
+
+const _: () = assert!(SENSOR_F32_LEN == 80 && SENSOR_F64_LEN == 156);
+const _: () = assert!(ACTUATOR_F32_LEN == 43 && ACTUATOR_F64_LEN == 75);
