@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs the bare-metal toolchain (Debian's Rust with the standard-library source, so
+# that -Zbuild-std can build `core` for Cortex-M) and QEMU. Idempotent; needs root.
+# See ../shared/docs/embedded-toolchain.md for why these packages.
+set -euo pipefail
+need=()
+for pkg in rustc-web cargo-web rust-web-src lld-22 qemu-system-arm; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  if [ "$(id -u)" != 0 ]; then
+    echo "setup-embedded: need root to install: ${need[*]}" >&2
+    exit 1
+  fi
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
+fi
+/usr/bin/rustc --version
