@@ -90,7 +90,10 @@ fn a_million_corrupted_frames_none_accepted() {
     assert!(t.rejections >= (TRIALS - TRIALS / 10) as u64, "{t:?}");
     assert_eq!(u64::from(d.counters().rejected()), t.rejections);
     let c = d.counters();
-    assert!(c.crc_errors > 0 && c.cobs_errors > 0 && c.too_short > 0, "{c:?}");
+    assert!(
+        c.crc_errors > 0 && c.cobs_errors > 0 && c.too_short > 0,
+        "{c:?}"
+    );
 }
 
 #[test]
@@ -110,8 +113,15 @@ fn resync_after_garbage_bursts() {
         stream.extend_from_slice(&encode(&msg, round as u16));
         let got: Vec<_> = d.push(&stream).collect();
         // The delimiter may close the garbage (one error), then the frame.
-        let last = got.last().expect("frame outcome").as_ref().expect("valid frame after resync");
-        assert_eq!(encode(&last.message, last.header.seq), encode(&msg, round as u16));
+        let last = got
+            .last()
+            .expect("frame outcome")
+            .as_ref()
+            .expect("valid frame after resync");
+        assert_eq!(
+            encode(&last.message, last.header.seq),
+            encode(&msg, round as u16)
+        );
         assert!(got.len() <= 2);
     }
     assert_eq!(d.counters().frames_ok, 2_000);

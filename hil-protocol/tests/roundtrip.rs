@@ -104,7 +104,9 @@ proptest! {
 #[test]
 fn byte_by_byte_equals_one_chunk() {
     let mut rng = XorShift::new(7);
-    let stream: Vec<u8> = (0..200).flat_map(|i| encode(&sample_message(&mut rng, i), i as u16)).collect();
+    let stream: Vec<u8> = (0..200)
+        .flat_map(|i| encode(&sample_message(&mut rng, i), i as u16))
+        .collect();
     let (chunked, c1) = decode_all(&stream);
     let mut d = Decoder::new();
     let bytewise: Vec<_> = stream.iter().filter_map(|&b| d.feed(b)).collect();
@@ -123,12 +125,21 @@ fn encoder_sequence_wraps_and_advances_only_on_success() {
         let n = enc.encode(&msg, &mut buf).unwrap();
         let f = d.push(&buf[..n]).next().unwrap().unwrap();
         assert_eq!(f.header.seq, i as u16);
-        assert_eq!(f.seq, if i == 0 { SeqCheck::First } else { SeqCheck::InOrder });
+        assert_eq!(
+            f.seq,
+            if i == 0 {
+                SeqCheck::First
+            } else {
+                SeqCheck::InOrder
+            }
+        );
     }
     let before = enc.next_seq();
     assert_eq!(
         enc.encode(&msg, &mut buf[..3]),
-        Err(EncodeError::BufferTooSmall { needed: wire_len(1) })
+        Err(EncodeError::BufferTooSmall {
+            needed: wire_len(1)
+        })
     );
     assert_eq!(enc.next_seq(), before);
     assert_eq!(d.counters().seq_gaps, 0);
@@ -138,7 +149,10 @@ fn encoder_sequence_wraps_and_advances_only_on_success() {
 fn empty_batch_does_not_encode() {
     let msg = Message::ConfigSetBatch(ConfigSetBatch::default());
     let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
-    assert_eq!(encode_frame(&msg, 0, &mut buf), Err(EncodeError::EmptyBatch));
+    assert_eq!(
+        encode_frame(&msg, 0, &mut buf),
+        Err(EncodeError::EmptyBatch)
+    );
 }
 
 #[test]

@@ -24,7 +24,7 @@ impl XorShift {
     }
     /// Uniform in 0..n (n > 0), bias negligible for small n.
     pub fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() >> 32) * n as u64 >> 32) as usize
+        (((self.next_u64() >> 32) * n as u64) >> 32) as usize
     }
     pub fn byte(&mut self) -> u8 {
         (self.next_u64() >> 56) as u8
@@ -40,7 +40,11 @@ pub fn ref_crc32c(data: &[u8]) -> u32 {
     for &b in data {
         crc ^= u32::from(b);
         for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0x82F6_3B78 } else { crc >> 1 };
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0x82F6_3B78
+            } else {
+                crc >> 1
+            };
         }
     }
     !crc
@@ -133,17 +137,28 @@ pub fn sample_message(rng: &mut XorShift, i: usize) -> Message {
             ref_type: rng.byte(),
             ref_seq: rng.next_u64() as u16,
         }),
-        6 => Message::ModeCommand([Mode::Enable, Mode::Disable, Mode::Reset, Mode::Safe][rng.below(4)]),
+        6 => Message::ModeCommand(
+            [Mode::Enable, Mode::Disable, Mode::Reset, Mode::Safe][rng.below(4)],
+        ),
         7 => {
-            let mut s = SensorFrame::<f32> { k: rng.next_u64() as u32, fe: f(rng), ..Default::default() };
+            let mut s = SensorFrame::<f32> {
+                k: rng.next_u64() as u32,
+                fe: f(rng),
+                ..Default::default()
+            };
             arr(rng, &mut s.q);
             arr(rng, &mut s.qd);
             Message::SensorFrameF32(s)
         }
         8 => {
-            let mut s = SensorFrame::<f64> { k: rng.next_u64() as u32, fe: f64::from(f(rng)), ..Default::default() };
+            let mut s = SensorFrame::<f64> {
+                k: rng.next_u64() as u32,
+                fe: f64::from(f(rng)),
+                ..Default::default()
+            };
             s.q.iter_mut().for_each(|x| *x = f64::from(rng.f32()) / 3.0);
-            s.qd.iter_mut().for_each(|x| *x = f64::from(rng.f32()) / 7.0);
+            s.qd.iter_mut()
+                .for_each(|x| *x = f64::from(rng.f32()) / 7.0);
             Message::SensorFrameF64(s)
         }
         9 => {
@@ -167,7 +182,9 @@ pub fn sample_message(rng: &mut XorShift, i: usize) -> Message {
                 funnel_margin: f64::from(f(rng)),
                 ..Default::default()
             };
-            a.tau.iter_mut().for_each(|x| *x = f64::from(rng.f32()) / 3.0);
+            a.tau
+                .iter_mut()
+                .for_each(|x| *x = f64::from(rng.f32()) / 3.0);
             Message::ActuatorCommandF64(a)
         }
         11 => {
@@ -213,14 +230,18 @@ pub fn any_f64() -> impl Strategy<Value = f64> + Clone {
 }
 
 fn hello() -> impl Strategy<Value = Hello> {
-    (any::<u8>(), prop_oneof![Just(Role::Host), Just(Role::Controller)], any::<u32>(), any::<u32>()).prop_map(
-        |(protocol_version, role, capabilities, build_id)| Hello {
+    (
+        any::<u8>(),
+        prop_oneof![Just(Role::Host), Just(Role::Controller)],
+        any::<u32>(),
+        any::<u32>(),
+    )
+        .prop_map(|(protocol_version, role, capabilities, build_id)| Hello {
             protocol_version,
             role,
             capabilities,
             build_id,
-        },
-    )
+        })
 }
 
 fn entry() -> impl Strategy<Value = ConfigEntry> {
@@ -230,23 +251,36 @@ fn entry() -> impl Strategy<Value = ConfigEntry> {
 fn sensor<T: WireFloat + std::fmt::Debug>(
     f: impl Strategy<Value = T> + Clone,
 ) -> impl Strategy<Value = SensorFrame<T>> {
-    (any::<u32>(), proptest::array::uniform9(f.clone()), proptest::array::uniform9(f.clone()), f)
+    (
+        any::<u32>(),
+        proptest::array::uniform9(f.clone()),
+        proptest::array::uniform9(f.clone()),
+        f,
+    )
         .prop_map(|(k, q, qd, fe)| SensorFrame { k, q, qd, fe })
 }
 
 fn actuator<T: WireFloat + std::fmt::Debug>(
     f: impl Strategy<Value = T> + Clone,
 ) -> impl Strategy<Value = ActuatorCommand<T>> {
-    (any::<u32>(), proptest::array::uniform7(f.clone()), any::<u8>(), any::<u16>(), any::<u32>(), f).prop_map(
-        |(k, tau, stage, flags, faults, funnel_margin)| ActuatorCommand {
-            k,
-            tau,
-            stage,
-            flags,
-            faults,
-            funnel_margin,
-        },
+    (
+        any::<u32>(),
+        proptest::array::uniform7(f.clone()),
+        any::<u8>(),
+        any::<u16>(),
+        any::<u32>(),
+        f,
     )
+        .prop_map(
+            |(k, tau, stage, flags, faults, funnel_margin)| ActuatorCommand {
+                k,
+                tau,
+                stage,
+                flags,
+                faults,
+                funnel_margin,
+            },
+        )
 }
 
 fn telemetry() -> impl Strategy<Value = Telemetry> {
@@ -255,18 +289,20 @@ fn telemetry() -> impl Strategy<Value = Telemetry> {
         (any::<u32>(), a4(), any_f32(), a4(), any_f32()),
         (a4(), a4(), any_f32(), any_f32(), any::<u32>()),
     )
-        .prop_map(|((k, e, mu, s, w_norm), (x, xc, fe, fd, step_cost))| Telemetry {
-            k,
-            e,
-            mu,
-            s,
-            w_norm,
-            x,
-            xc,
-            fe,
-            fd,
-            step_cost,
-        })
+        .prop_map(
+            |((k, e, mu, s, w_norm), (x, xc, fe, fd, step_cost))| Telemetry {
+                k,
+                e,
+                mu,
+                s,
+                w_norm,
+                x,
+                xc,
+                fe,
+                fd,
+                step_cost,
+            },
+        )
 }
 
 fn reason() -> impl Strategy<Value = NackReason> {
@@ -285,23 +321,36 @@ pub fn any_message() -> impl Strategy<Value = Message> {
             })
         }),
         any::<u16>().prop_map(|count| Message::ConfigCommit(ConfigCommit { count })),
-        (any::<u8>(), any::<u16>()).prop_map(|(ref_type, ref_seq)| Message::ConfigAck(ConfigAck { ref_type, ref_seq })),
+        (any::<u8>(), any::<u16>())
+            .prop_map(|(ref_type, ref_seq)| Message::ConfigAck(ConfigAck { ref_type, ref_seq })),
         (1u8..=4).prop_map(|m| Message::ModeCommand(Mode::from_u8(m).unwrap())),
         sensor(any_f32()).prop_map(Message::SensorFrameF32),
         sensor(any_f64()).prop_map(Message::SensorFrameF64),
         actuator(any_f32()).prop_map(Message::ActuatorCommandF32),
         actuator(any_f64()).prop_map(Message::ActuatorCommandF64),
         telemetry().prop_map(Message::Telemetry),
-        (any::<u32>(), any::<u32>(), any::<u32>(), any::<u32>(), any::<u32>()).prop_map(|(a, b, c, d, e)| {
-            Message::Heartbeat(Heartbeat {
-                uptime_ms: a,
-                frames_ok: b,
-                frames_rejected: c,
-                seq_gaps: d,
-                seq_duplicates: e,
+        (
+            any::<u32>(),
+            any::<u32>(),
+            any::<u32>(),
+            any::<u32>(),
+            any::<u32>()
+        )
+            .prop_map(|(a, b, c, d, e)| {
+                Message::Heartbeat(Heartbeat {
+                    uptime_ms: a,
+                    frames_ok: b,
+                    frames_rejected: c,
+                    seq_gaps: d,
+                    seq_duplicates: e,
+                })
+            }),
+        (any::<u8>(), any::<u16>(), reason()).prop_map(
+            |(ref_type, ref_seq, reason)| Message::Nack(Nack {
+                ref_type,
+                ref_seq,
+                reason
             })
-        }),
-        (any::<u8>(), any::<u16>(), reason())
-            .prop_map(|(ref_type, ref_seq, reason)| Message::Nack(Nack { ref_type, ref_seq, reason })),
+        ),
     ]
 }

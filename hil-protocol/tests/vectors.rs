@@ -1,0 +1,248 @@
+//! Test vectors of docs/PROTOCOL.md: the encoder produces exactly these bytes,
+//! they decode to the listed messages, and the document quotes them verbatim.
+//! `cargo test -p hil-protocol --test vectors -- --nocapture print_vectors`
+//! prints them in the document's format.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::*;
+use hil_protocol::*;
+
+fn batch() -> ConfigSetBatch {
+    ConfigSetBatch {
+        entries: heapless::Vec::from_slice(&[
+            ConfigEntry {
+                key: 0x0102,
+                value: 1.5,
+            },
+            ConfigEntry {
+                key: 0x0103,
+                value: -0.25,
+            },
+        ])
+        .unwrap(),
+    }
+}
+
+fn sensor<T: WireFloat + From<f32>>() -> SensorFrame<T> {
+    let mut s = SensorFrame::<T> {
+        k: 1000,
+        fe: T::from(12.5),
+        ..Default::default()
+    };
+    for i in 0..9 {
+        s.q[i] = T::from(0.125 * i as f32);
+        s.qd[i] = T::from(-0.5 * i as f32);
+    }
+    s
+}
+
+fn actuator<T: WireFloat + From<f32>>() -> ActuatorCommand<T> {
+    let mut a = ActuatorCommand::<T> {
+        k: 1000,
+        stage: 2,
+        flags: message::status_flags::ENABLED | message::status_flags::SATURATED,
+        faults: 0x8000_0001,
+        funnel_margin: T::from(0.75),
+        ..Default::default()
+    };
+    for i in 0..7 {
+        a.tau[i] = T::from(i as f32 - 3.0);
+    }
+    a
+}
+
+/// (name, seq, message, wire hex).
+fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
+    vec![
+        (
+            "Hello",
+            0,
+            Message::Hello(Hello {
+                protocol_version: 1,
+                role: Role::Host,
+                capabilities: 0b111,
+                build_id: 0xDEAD_BEEF,
+            }),
+            HELLO,
+        ),
+        (
+            "HelloAck",
+            0,
+            Message::HelloAck(Hello {
+                protocol_version: 1,
+                role: Role::Controller,
+                capabilities: 0b011,
+                build_id: 0x0102_0304,
+            }),
+            HELLO_ACK,
+        ),
+        (
+            "ConfigSet",
+            1,
+            Message::ConfigSet(ConfigEntry {
+                key: 0x0101,
+                value: 2.0,
+            }),
+            CONFIG_SET,
+        ),
+        (
+            "ConfigSetBatch",
+            2,
+            Message::ConfigSetBatch(batch()),
+            CONFIG_SET_BATCH,
+        ),
+        (
+            "ConfigCommit",
+            3,
+            Message::ConfigCommit(ConfigCommit { count: 3 }),
+            CONFIG_COMMIT,
+        ),
+        (
+            "ConfigAck",
+            1,
+            Message::ConfigAck(ConfigAck {
+                ref_type: 0x12,
+                ref_seq: 3,
+            }),
+            CONFIG_ACK,
+        ),
+        (
+            "ModeCommand",
+            4,
+            Message::ModeCommand(Mode::Enable),
+            MODE_COMMAND,
+        ),
+        (
+            "SensorFrameF32",
+            1000,
+            Message::SensorFrameF32(sensor()),
+            SENSOR_F32,
+        ),
+        (
+            "SensorFrameF64",
+            1000,
+            Message::SensorFrameF64(sensor()),
+            SENSOR_F64,
+        ),
+        (
+            "ActuatorCommandF32",
+            1000,
+            Message::ActuatorCommandF32(actuator()),
+            ACTUATOR_F32,
+        ),
+        (
+            "ActuatorCommandF64",
+            1000,
+            Message::ActuatorCommandF64(actuator()),
+            ACTUATOR_F64,
+        ),
+        (
+            "Telemetry",
+            7,
+            Message::Telemetry(Telemetry {
+                k: 1000,
+                e: [0.001, -0.002, 0.0, 0.5],
+                mu: 0.1,
+                s: [1.0, 2.0, 3.0, 4.0],
+                w_norm: 0.25,
+                x: [0.5, 0.25, -0.5, 1.0],
+                xc: [0.5, 0.25, -0.5, 1.0],
+                fe: 9.5,
+                fd: 10.0,
+                step_cost: 12_345,
+            }),
+            TELEMETRY,
+        ),
+        (
+            "Heartbeat",
+            8,
+            Message::Heartbeat(Heartbeat {
+                uptime_ms: 60_000,
+                frames_ok: 59_990,
+                frames_rejected: 3,
+                seq_gaps: 2,
+                seq_duplicates: 1,
+            }),
+            HEARTBEAT,
+        ),
+        (
+            "Nack",
+            2,
+            Message::Nack(Nack {
+                ref_type: 0x10,
+                ref_seq: 1,
+                reason: NackReason::OutOfRange,
+            }),
+            NACK,
+        ),
+    ]
+}
+
+const HELLO: &str = "03010101020a04010107010109efbeaddef9a0dbf700";
+const HELLO_ACK: &str = "03010201020a0401020301010904030201c776412a00";
+const CONFIG_SET: &str = "04011001020a030101010101010101064024eb6f1200";
+const CONFIG_SET_BATCH: &str = "04011102021504020201010101010105f83f0301010101010107d0bfbde12fe500";
+const CONFIG_COMMIT: &str = "040112030202020305592c753600";
+const CONFIG_ACK: &str = "04011301020303120305142bf33b00";
+const MODE_COMMAND: &str = "0401200402010601e5ffa6e100";
+const SENSOR_F32: &str = "060130e8035003e8030101010101010101023e0103803e0103c03e0101023f0103203f0103403f0103603f0103803f01010280010102bf010380bf0103c0bf010102c0010320c0010340c0010360c0010380c001074841f05542c300";
+const SENSOR_F64: &str = "060131e8039c03e80301010101010101010101010101010103c03f010101010103d03f010101010103d83f010101010103e03f010101010103e43f010101010103e83f010101010103ec3f010101010103f03f0101010101010280010101010103e0bf010101010103f0bf010101010103f8bf01010101010102c001010101010304c001010101010308c00101010101030cc001010101010310c001010101010729404214a48900";
+const ACTUATOR_F32: &str = "060140e8032b03e8030101010340c0010102c0010380bf010101010103803f0101024001054040020302010102800107403f47abcd1000";
+const ACTUATOR_F64: &str = "060141e8034b03e803010101010101010308c001010101010102c0010101010103f0bf0101010101010101010101010103f03f0101010101010240010101010105084002030201010280010101010107e83ff37fe20c00";
+const TELEMETRY: &str = "04015007025803e80301096f12833a6f1203bb010101010101063fcdcccc3d0103803f0101024001034040010380400103803e0101023f0103803e010102bf0103803f0101023f0103803e010102bf0103803f0103184101052041393001052584372f00";
+const HEARTBEAT: &str = "0401600802140360ea010356ea01020301010202010102010101057763b38f00";
+const NACK: &str = "04017f02020403100106032127be6600";
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn unhex(s: &str) -> Vec<u8> {
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+        .collect()
+}
+
+#[test]
+fn print_vectors() {
+    for (name, seq, msg, _) in vectors() {
+        println!(
+            "{name} (seq {seq}, {} bytes):\n{}\n",
+            encode(&msg, seq).len(),
+            hex(&encode(&msg, seq))
+        );
+    }
+}
+
+#[test]
+fn encoder_produces_the_vectors() {
+    for (name, seq, msg, expected) in vectors() {
+        assert_eq!(hex(&encode(&msg, seq)), expected, "{name}");
+    }
+}
+
+#[test]
+fn vectors_decode_to_their_messages() {
+    let mut d = Decoder::new();
+    for (name, seq, msg, wire) in vectors() {
+        let out: Vec<_> = d.push(&unhex(wire)).collect();
+        assert_eq!(out.len(), 1, "{name}");
+        let f = out.into_iter().next().unwrap().unwrap();
+        assert_eq!(f.message, msg, "{name}");
+        assert_eq!(f.header.seq, seq, "{name}");
+    }
+}
+
+#[test]
+fn document_quotes_the_vectors() {
+    let doc = include_str!("../../docs/PROTOCOL.md");
+    for (name, _, _, wire) in vectors() {
+        assert!(
+            doc.contains(&format!("`{wire}`")),
+            "{name} vector missing from PROTOCOL.md"
+        );
+    }
+}
