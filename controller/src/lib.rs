@@ -4,11 +4,28 @@
 //! `#![no_std]`, no allocator, fixed-size types only: every function here runs in a
 //! bounded number of operations whatever its input.
 //!
-//! - [`model`]: the dynamics the controller needs (free-floating multibody model, closure of
-//!   the closed chain, the reduced and task-space models of the paper's Eqs. 1-18).
+//! - [`model`]: the dynamics the controller needs (Eqs. 1-18).
+//! - [`mission`]: the three-stage reference `Xd`, `Fyd`.
+//! - [`impedance`], [`funnel`], [`rbf`], [`law`]: the outer loop, prescribed performance,
+//!   the network and the inner-loop laws (Section 3).
+//! - [`distribution`]: from task command to the seven actuators.
+//! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
+pub mod config;
+pub mod controller;
+pub mod distribution;
+pub mod faults;
+pub mod funnel;
+pub mod impedance;
+pub mod law;
+pub mod mission;
 pub mod model;
+pub mod rbf;
 pub mod real;
 
+pub use config::{Config, ConfigError, LawKind, Profile};
+pub use controller::{Command, Controller, Mode, Output, Sensors, Status, Telemetry};
+pub use faults::{FaultCounters, Faults};
+pub use mission::Stage;
 pub use real::Real;

@@ -1,4 +1,8 @@
-//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]) and the
-//! command-line tools built on it ([`commands`]).
+//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]), scenarios,
+//! the closed loop and its records, and the command-line tools built on them.
+pub mod closed_loop;
 pub mod commands;
 pub mod plant;
+pub mod scenario;
+pub mod summary;
+pub mod trace;

@@ -60,7 +60,10 @@ fn run(cli: Cli) -> Result<(), String> {
             let qd = qd.map(|s| parse_vector::<9>("qd", &s)).transpose()?;
             let report = model::evaluate(q, qd);
             if json {
-                println!("{}", serde_json::to_string(&report).map_err(|e| e.to_string())?);
+                println!(
+                    "{}",
+                    serde_json::to_string(&report).map_err(|e| e.to_string())?
+                );
             } else {
                 print!("{}", model::render_text(&report));
             }
@@ -71,7 +74,12 @@ fn run(cli: Cli) -> Result<(), String> {
             dt,
             json,
         } => {
-            if !(duration.is_finite() && duration >= 0.0 && dt.is_finite() && dt > 0.0 && every > 0.0) {
+            if !(duration.is_finite()
+                && duration >= 0.0
+                && dt.is_finite()
+                && dt > 0.0
+                && every > 0.0)
+            {
                 return Err("--duration must be >= 0, --dt and --every > 0".into());
             }
             let config = PlantConfig {
@@ -80,7 +88,10 @@ fn run(cli: Cli) -> Result<(), String> {
             };
             let report = drift::run(config, duration, every).map_err(|e| e.to_string())?;
             if json {
-                println!("{}", serde_json::to_string(&report).map_err(|e| e.to_string())?);
+                println!(
+                    "{}",
+                    serde_json::to_string(&report).map_err(|e| e.to_string())?
+                );
             } else {
                 print!("{}", drift::render_text(&report));
             }

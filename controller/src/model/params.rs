@@ -4,6 +4,11 @@ use crate::real::{c, Real};
 
 /// One rigid link of an arm.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Link<T> {
     /// Mass `m_i` (kg).
     pub mass: T,
@@ -20,6 +25,11 @@ pub struct Link<T> {
 /// Link order: `links[0..3]` are the left arm's links 1-3, `links[3..6]` the right arm's
 /// links 4-6, as in the paper.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Params<T> {
     /// Carrier mass `m0` (kg).
     pub carrier_mass: T,

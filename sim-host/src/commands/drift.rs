@@ -5,7 +5,8 @@ use controller::model::RobotVector;
 use serde::Serialize;
 
 use crate::plant::{
-    default_target_velocity, paper_capture_configuration, CaptureReport, Invariants, Plant, PlantConfig, PlantError,
+    default_target_velocity, paper_capture_configuration, CaptureReport, Invariants, Plant,
+    PlantConfig, PlantError,
 };
 
 /// One sample of the drift.
@@ -53,7 +54,9 @@ fn sample(plant: &Plant) -> DriftSample {
     DriftSample {
         t: plant.time(),
         invariants: plant.invariants(),
-        lock_position: [g[0], g[1], g[3], g[4]].iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        lock_position: [g[0], g[1], g[3], g[4]]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs())),
         lock_angle: g[2].abs().max(g[5].abs()),
     }
 }
@@ -69,7 +72,10 @@ pub fn run(config: PlantConfig, duration: f64, every: f64) -> Result<DriftReport
     let steps = (duration / config.dt).round().max(0.0) as u64;
     let stride = ((every / config.dt).round() as u64).max(1);
     let first = sample(&plant);
-    let (p0, l0) = (first.invariants.linear[0].hypot(first.invariants.linear[1]), first.invariants.angular.abs());
+    let (p0, l0) = (
+        first.invariants.linear[0].hypot(first.invariants.linear[1]),
+        first.invariants.angular.abs(),
+    );
     let e0 = first.invariants.kinetic + first.invariants.potential;
     let mut samples = vec![first];
     let mut worst = Worst::default();
@@ -81,7 +87,9 @@ pub fn run(config: PlantConfig, duration: f64, every: f64) -> Result<DriftReport
         worst.linear_momentum = worst
             .linear_momentum
             .max((i.linear[0] - first.linear[0]).hypot(i.linear[1] - first.linear[1]) / p0);
-        worst.angular_momentum = worst.angular_momentum.max((i.angular - first.angular).abs() / l0);
+        worst.angular_momentum = worst
+            .angular_momentum
+            .max((i.angular - first.angular).abs() / l0);
         worst.energy = worst.energy.max((i.kinetic + i.potential - e0).abs() / e0);
         worst.lock_position = worst.lock_position.max(s.lock_position);
         worst.lock_angle = worst.lock_angle.max(s.lock_angle);
@@ -113,7 +121,13 @@ pub fn render_text(r: &DriftReport) -> String {
     );
     s += &format!(
         "{:>7} {:>14} {:>14} {:>14} {:>14} {:>10} {:>10}\n",
-        "t [s]", "energy [J]", "Px [kg m/s]", "Py [kg m/s]", "L [kg m2/s]", "lock [m]", "lock [rad]"
+        "t [s]",
+        "energy [J]",
+        "Px [kg m/s]",
+        "Py [kg m/s]",
+        "L [kg m2/s]",
+        "lock [m]",
+        "lock [rad]"
     );
     for x in &r.samples {
         let i = &x.invariants;

@@ -4,9 +4,16 @@ pub mod model;
 
 /// Parses a comma-separated list of exactly `N` finite numbers.
 pub fn parse_vector<const N: usize>(name: &str, text: &str) -> Result<[f64; N], String> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    let parts: Vec<&str> = text
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
     if parts.len() != N {
-        return Err(format!("--{name}: expected {N} comma-separated numbers, got {}", parts.len()));
+        return Err(format!(
+            "--{name}: expected {N} comma-separated numbers, got {}",
+            parts.len()
+        ));
     }
     let mut out = [0.0; N];
     for (i, (slot, part)) in out.iter_mut().zip(&parts).enumerate() {

@@ -39,7 +39,9 @@ pub fn evaluate(q: [f64; 9], qd: Option<[f64; 9]>) -> ModelReport {
     let ff = free_floating(&p, &qv, &qdv);
     let qt = target_from_left(&p, &qv);
     let reduced = reduced_model(&p, &qv, &qdv);
-    let rows9 = |m: &nalgebra::SMatrix<f64, 9, 9>| (0..9).map(|i| std::array::from_fn(|j| m[(i, j)])).collect();
+    let rows9 = |m: &nalgebra::SMatrix<f64, 9, 9>| {
+        (0..9).map(|i| std::array::from_fn(|j| m[(i, j)])).collect()
+    };
     ModelReport {
         q,
         qd,
@@ -48,10 +50,11 @@ pub fn evaluate(q: [f64; 9], qd: Option<[f64; 9]>) -> ModelReport {
         x: task_vector(&p, &qv).into(),
         target: qt.into(),
         closure_residual: lock_residual(&p, &qv, &qt).into(),
-        mc: reduced
-            .as_ref()
-            .ok()
-            .map(|r| (0..4).map(|i| std::array::from_fn(|j| r.mc[(i, j)])).collect()),
+        mc: reduced.as_ref().ok().map(|r| {
+            (0..4)
+                .map(|i| std::array::from_fn(|j| r.mc[(i, j)]))
+                .collect()
+        }),
         mc_error: reduced.err().map(|e| format!("{e:?}")),
     }
 }
@@ -59,7 +62,12 @@ pub fn evaluate(q: [f64; 9], qd: Option<[f64; 9]>) -> ModelReport {
 /// Human-readable rendering.
 pub fn render_text(r: &ModelReport) -> String {
     let mut s = String::new();
-    let row = |v: &[f64]| v.iter().map(|x| format!("{x:>11.5}")).collect::<Vec<_>>().join(" ");
+    let row = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:>11.5}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     s += "M(q):\n";
     for r in &r.mass_matrix {
         s += &format!("  {}\n", row(r));

@@ -1,0 +1,459 @@
+//! Typed configuration of every gain and parameter of the controller (paper Sections 3-4,
+//! notes Sections 6-7), with the paper's values as defaults and a validator that names the
+//! offending field.
+//!
+//! Values marked **ours** are not given by the paper; they are our choices, documented in
+//! `docs/CONTROLLER.md`.
+
+use crate::model::params::ParamError;
+use crate::model::Params;
+use crate::real::{c, Real};
+
+/// Which control law drives the inner loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum LawKind {
+    /// Prescribed-performance sliding mode with RBF compensation (paper Eq. 33).
+    Ppc,
+    /// Task-space PD baseline (paper's "literature [25]").
+    Pd,
+}
+
+/// Which mission reference to fly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum Profile {
+    /// The paper's piecewise-linear profile as printed (velocity kinks at 5 s and 15 s).
+    Literal,
+    /// **Ours**: corners rounded with quintic velocity blends (C2 position), the small
+    /// position jumps removed.
+    Smoothed,
+}
+
+/// What to do when the tracking error is already outside the funnel at enable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum InitialFunnelPolicy {
+    /// Widen `mu0` so the initial error sits at `1 / widen_factor` of the funnel (flagged).
+    Widen,
+    /// Keep `mu0`; the transformation is clamped at the edge until the error re-enters
+    /// (flagged every step it is clamped).
+    Clamp,
+}
+
+/// Mission reference (paper Section 4, notes Section 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct MissionConfig<T> {
+    /// Literal or smoothed.
+    pub profile: Profile,
+    /// **Ours**: width of each corner blend of the smoothed profile (s).
+    pub blend: T,
+    /// Jack mouth on the carrier y axis `ye` (m); the force profile is
+    /// `Fyd = stiffness (ye - Xd3)` in stage 3.
+    pub mouth: T,
+    /// Force-profile slope `Ke` (N/m): the paper's 80.
+    pub stiffness: T,
+}
+
+/// Impedance outer loop `MBt (Xc'' - Xd'') + BBt (Xc' - Xd') + KBt (Xc - Xd) = Fe - Fd`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct ImpedanceConfig<T> {
+    /// `MBt` diagonal.
+    pub mass: [T; 4],
+    /// `BBt` diagonal.
+    pub damping: [T; 4],
+    /// `KBt` diagonal.
+    pub stiffness: [T; 4],
+}
+
+/// Prescribed performance `mu(t) = (mu0 - muinf) exp(-alpha t) + muinf`, bounds
+/// `-kappa_lo mu < e_i < kappa_hi mu` (Eqs. 20-22).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct FunnelConfig<T> {
+    /// `mu0`.
+    pub mu0: T,
+    /// `mu_inf`.
+    pub mu_inf: T,
+    /// `alpha` (1/s).
+    pub alpha: T,
+    /// Lower bound factors `kappa_lo` (the paper's `kappa` underbar).
+    pub kappa_lo: [T; 4],
+    /// Upper bound factors `kappa_hi` (the paper's `kappa` overbar).
+    pub kappa_hi: [T; 4],
+    /// **Ours**: fraction of the funnel at which the transformation is clamped
+    /// (`|nu| <= edge`), so it stays finite.
+    pub edge: T,
+    /// **Ours**: policy for an initial error outside the funnel.
+    pub initial_policy: InitialFunnelPolicy,
+    /// **Ours**: with `Widen`, the initial error is placed at `1 / widen_factor` of the
+    /// widened funnel.
+    pub widen_factor: T,
+}
+
+/// Sliding-mode gains (Eqs. 28, 33).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct PpcConfig<T> {
+    /// `K` diagonal: the paper's 15.
+    pub k: [T; 4],
+    /// **Ours**: slope of the sliding surface `S = slope e_delta + e_delta'` (the paper's
+    /// `Lambda` of Eq. 28, value not given).
+    pub slope: [T; 4],
+}
+
+/// RBF network `fX^ = W^T phi(y)` and its update (Eq. 34).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct RbfConfig<T> {
+    /// Off: the network output is zero and the weights are not updated.
+    pub enabled: bool,
+    /// Centre values `c_j` (each centre is `c_j * [1..1]` in the 20-dimensional input).
+    pub centres: [T; 9],
+    /// Width `b`.
+    pub width: T,
+    /// Learning rate `Lambda_i` of Eq. 34 (not the surface slope).
+    pub rate: [T; 4],
+    /// Leakage `beta_i`.
+    pub leak: [T; 4],
+}
+
+/// Task-space PD baseline `tauX = Kp (Xc - X) + Kd (Xc' - X') - Fe`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct PdConfig<T> {
+    /// Proportional gains (N/m, N m/rad).
+    pub kp: [T; 4],
+    /// Derivative gains.
+    pub kd: [T; 4],
+}
+
+/// Limits beyond which a sensor frame is refused as out of range (**ours**).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct InputLimits<T> {
+    /// `|x0|, |y0|` (m).
+    pub position: T,
+    /// `|th_i|` (rad).
+    pub angle: T,
+    /// `|x0'|, |y0'|` (m/s).
+    pub speed: T,
+    /// `|th_i'|` (rad/s).
+    pub rate: T,
+    /// `|Fe|` (N).
+    pub force: T,
+}
+
+/// The whole controller configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct Config<T> {
+    /// The controller's nominal model (may differ from the plant).
+    pub model: Params<T>,
+    /// Control period (s): the paper's 1 ms.
+    pub dt: T,
+    /// Motors start this long after the capture (s): the paper's 1.5 s.
+    pub motor_start: T,
+    /// Enable by itself at `motor_start` (the mission) or wait for an Enable command.
+    pub auto_enable: bool,
+    /// Inner-loop law.
+    pub law: LawKind,
+    /// Mission reference.
+    pub mission: MissionConfig<T>,
+    /// Impedance outer loop.
+    pub impedance: ImpedanceConfig<T>,
+    /// Compensate the measured contact force in the inner loop.
+    pub force_feedforward: bool,
+    /// Prescribed performance.
+    pub funnel: FunnelConfig<T>,
+    /// PPC gains.
+    pub ppc: PpcConfig<T>,
+    /// RBF network.
+    pub rbf: RbfConfig<T>,
+    /// PD gains.
+    pub pd: PdConfig<T>,
+    /// Per-actuator torque limits `[tau0, tau1..tau6]` (N m); infinite = off (the paper).
+    pub torque_limit: [T; 7],
+    /// Sensor plausibility limits.
+    pub input_limits: InputLimits<T>,
+    /// Consecutive refused steps after which the controller latches safe mode.
+    pub fault_limit: u32,
+}
+
+/// Why a configuration was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ConfigError {
+    /// The offending field, e.g. `"funnel.mu0"`.
+    pub field: &'static str,
+    /// What is wrong.
+    pub reason: ConfigErrorReason,
+}
+
+/// Kinds of configuration errors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ConfigErrorReason {
+    /// NaN or infinite where a finite value is required.
+    NonFinite,
+    /// Must be > 0.
+    NonPositive,
+    /// Must be >= 0.
+    Negative,
+    /// Outside its allowed interval.
+    OutOfRange,
+    /// Inconsistent with another field (e.g. `mu0 <= mu_inf`).
+    Inconsistent,
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let what = match self.reason {
+            ConfigErrorReason::NonFinite => "is not finite",
+            ConfigErrorReason::NonPositive => "must be > 0",
+            ConfigErrorReason::Negative => "must be >= 0",
+            ConfigErrorReason::OutOfRange => "is out of range",
+            ConfigErrorReason::Inconsistent => "is inconsistent with the other settings",
+        };
+        write!(f, "config `{}` {}", self.field, what)
+    }
+}
+
+impl From<ParamError> for ConfigError {
+    fn from(e: ParamError) -> Self {
+        Self {
+            field: e.field,
+            reason: match e.kind {
+                crate::model::ParamErrorKind::NonFinite => ConfigErrorReason::NonFinite,
+                crate::model::ParamErrorKind::NonPositive => ConfigErrorReason::NonPositive,
+            },
+        }
+    }
+}
+
+fn err(field: &'static str, reason: ConfigErrorReason) -> ConfigError {
+    ConfigError { field, reason }
+}
+
+fn positive<T: Real>(field: &'static str, v: T) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        Err(err(field, ConfigErrorReason::NonFinite))
+    } else if v > T::zero() {
+        Ok(())
+    } else {
+        Err(err(field, ConfigErrorReason::NonPositive))
+    }
+}
+
+fn non_negative<T: Real>(field: &'static str, v: T) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        Err(err(field, ConfigErrorReason::NonFinite))
+    } else if v >= T::zero() {
+        Ok(())
+    } else {
+        Err(err(field, ConfigErrorReason::Negative))
+    }
+}
+
+fn all_positive<T: Real, const N: usize>(
+    field: &'static str,
+    v: &[T; N],
+) -> Result<(), ConfigError> {
+    v.iter().try_for_each(|x| positive(field, *x))
+}
+
+impl<T: Real> Default for Config<T> {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl<T: Real> Config<T> {
+    /// The paper's scenario: its gains, the literal profile... except where marked ours.
+    pub fn paper() -> Self {
+        let four = |x: f64| [c::<T>(x); 4];
+        let centres = [-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8].map(c::<T>);
+        let inf = c::<T>(f64::INFINITY);
+        Self {
+            model: Params::paper(),
+            dt: c(1e-3),
+            motor_start: c(1.5),
+            auto_enable: true,
+            law: LawKind::Ppc,
+            mission: MissionConfig {
+                profile: Profile::Smoothed,
+                blend: c(1.0),
+                mouth: c(0.7646),
+                stiffness: c(80.0),
+            },
+            impedance: ImpedanceConfig {
+                mass: four(10.0),
+                damping: four(1500.0),
+                stiffness: four(5800.0),
+            },
+            force_feedforward: true,
+            funnel: FunnelConfig {
+                mu0: c(0.5),
+                mu_inf: c(0.01),
+                alpha: c(5.0),
+                kappa_lo: four(1.0),
+                kappa_hi: four(1.0),
+                edge: c(0.999),
+                initial_policy: InitialFunnelPolicy::Widen,
+                widen_factor: c(2.0),
+            },
+            ppc: PpcConfig {
+                k: four(15.0),
+                slope: four(5.0),
+            },
+            rbf: RbfConfig {
+                enabled: true,
+                centres,
+                width: c(3.0),
+                rate: four(5.0),
+                leak: four(1.0),
+            },
+            pd: PdConfig {
+                // Matched to PPC's small-error gains (slope*K = 75 /s^2, slope + K = 20 /s)
+                // times the nominal task inertia at the capture configuration; see
+                // docs/CONTROLLER.md.
+                kp: [c(22500.0), c(7100.0), c(11300.0), c(560.0)],
+                kd: [c(6000.0), c(1900.0), c(3000.0), c(150.0)],
+            },
+            torque_limit: [inf; 7],
+            input_limits: InputLimits {
+                position: c(1e4),
+                angle: c(100.0),
+                speed: c(100.0),
+                rate: c(100.0),
+                force: c(1e4),
+            },
+            fault_limit: 50,
+        }
+    }
+
+    /// Validates every field; the error names the first bad one.
+    pub fn validated(self) -> Result<Self, ConfigError> {
+        self.model.validated()?;
+        positive("dt", self.dt)?;
+        non_negative("motor_start", self.motor_start)?;
+        positive("mission.blend", self.mission.blend)?;
+        positive("mission.mouth", self.mission.mouth)?;
+        non_negative("mission.stiffness", self.mission.stiffness)?;
+        all_positive("impedance.mass", &self.impedance.mass)?;
+        self.impedance
+            .damping
+            .iter()
+            .try_for_each(|x| non_negative("impedance.damping", *x))?;
+        self.impedance
+            .stiffness
+            .iter()
+            .try_for_each(|x| non_negative("impedance.stiffness", *x))?;
+        let f = &self.funnel;
+        positive("funnel.mu_inf", f.mu_inf)?;
+        positive("funnel.mu0", f.mu0)?;
+        if f.mu0 <= f.mu_inf {
+            return Err(err("funnel.mu0", ConfigErrorReason::Inconsistent));
+        }
+        positive("funnel.alpha", f.alpha)?;
+        all_positive("funnel.kappa_lo", &f.kappa_lo)?;
+        all_positive("funnel.kappa_hi", &f.kappa_hi)?;
+        positive("funnel.edge", f.edge)?;
+        if f.edge >= T::one() {
+            return Err(err("funnel.edge", ConfigErrorReason::OutOfRange));
+        }
+        positive("funnel.widen_factor", f.widen_factor)?;
+        if f.widen_factor <= T::one() {
+            return Err(err("funnel.widen_factor", ConfigErrorReason::OutOfRange));
+        }
+        all_positive("ppc.k", &self.ppc.k)?;
+        all_positive("ppc.slope", &self.ppc.slope)?;
+        self.rbf.centres.iter().try_for_each(|x| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(err("rbf.centres", ConfigErrorReason::NonFinite))
+            }
+        })?;
+        positive("rbf.width", self.rbf.width)?;
+        all_positive("rbf.rate", &self.rbf.rate)?;
+        self.rbf
+            .leak
+            .iter()
+            .try_for_each(|x| non_negative("rbf.leak", *x))?;
+        all_positive("pd.kp", &self.pd.kp)?;
+        self.pd
+            .kd
+            .iter()
+            .try_for_each(|x| non_negative("pd.kd", *x))?;
+        // Infinite torque limits mean "off"; NaN or <= 0 is an error.
+        for t in &self.torque_limit {
+            // NaN and -inf are errors; +inf means "no limit".
+            if !t.is_finite() && !(*t > T::zero()) {
+                return Err(err("torque_limit", ConfigErrorReason::NonFinite));
+            }
+            if !(*t > T::zero()) {
+                return Err(err("torque_limit", ConfigErrorReason::NonPositive));
+            }
+        }
+        let l = &self.input_limits;
+        positive("input_limits.position", l.position)?;
+        positive("input_limits.angle", l.angle)?;
+        positive("input_limits.speed", l.speed)?;
+        positive("input_limits.rate", l.rate)?;
+        positive("input_limits.force", l.force)?;
+        if self.fault_limit == 0 {
+            return Err(err("fault_limit", ConfigErrorReason::NonPositive));
+        }
+        Ok(self)
+    }
+}

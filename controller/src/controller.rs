@@ -1,0 +1,518 @@
+//! The controller behind one `step()`: sensors in, seven torques, a status and telemetry
+//! out, in a bounded number of operations and without allocation.
+//!
+//! Per step: validate the sensor frame; evaluate the nominal model (reduced and task
+//! space); advance the impedance outer loop (stages 2-3); transform the error through the
+//! prescribed-performance funnel; apply the inner-loop law (PPC with RBF compensation, or
+//! PD); distribute the task command over the actuators; update the network.
+//!
+//! **Safe output.** A refused step (non-finite or implausible sensors, time not advancing,
+//! model or distribution singular, non-finite result) outputs zero torques: the closed chain
+//! then drifts freely, conserving momentum, and nothing is commanded from data that cannot
+//! be trusted. Internal state is not advanced with such data. After `fault_limit` refused
+//! steps in a row the controller latches `Mode::Safe` (zero torques) until `Reset`.
+
+use nalgebra::{SVector, Vector4};
+
+use crate::config::{Config, ConfigError, LawKind};
+use crate::distribution::distribute;
+use crate::faults::{FaultCounters, Faults};
+use crate::funnel::{initial_mu0, performance, transform, Transformed};
+use crate::impedance::Admittance;
+use crate::law::{pd_force, ppc_error_acceleration};
+use crate::mission::{reference, Stage};
+use crate::model::{reduced_model, task_model, ModelError, RobotVector};
+use crate::rbf::{self, Weights, INPUTS, NEURONS};
+use crate::real::Real;
+
+/// One sensor frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensors<T> {
+    /// Time since capture (s).
+    pub t: T,
+    /// `q = [x0, y0, th0, th1..th6]` (m, rad).
+    pub q: [T; 9],
+    /// `q'` (m/s, rad/s).
+    pub qd: [T; 9],
+    /// Measured contact force of the jack on the plug along the insertion axis (N).
+    pub fe: T,
+}
+
+/// Operating mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Mode {
+    /// Motors off, waiting for the start time (auto) or an Enable command.
+    Standby,
+    /// Controlling.
+    Active,
+    /// Latched safe state: zero torques until Reset.
+    Safe,
+}
+
+/// Mode commands (from the ground segment or the host).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Command {
+    /// Enable at the next step at or after `motor_start`.
+    Enable,
+    /// Motors off (Standby); the funnel clock restarts at the next enable.
+    Disable,
+    /// Back to the initial state: Standby, weights and filters zeroed, latched faults cleared.
+    Reset,
+    /// Latch the safe state.
+    Safe,
+}
+
+/// Status of one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Status<T> {
+    /// Mission stage.
+    pub stage: Stage,
+    /// Mode after this step.
+    pub mode: Mode,
+    /// Smallest fraction of funnel half-width left over the four components (1 at the
+    /// centre, 0 at the edge, negative outside).
+    pub funnel_margin: T,
+    /// Saturation factor applied to the torques (1: not saturated).
+    pub saturation: T,
+    /// Faults raised in this step.
+    pub faults: Faults,
+    /// Every fault raised since the last Reset.
+    pub latched: Faults,
+}
+
+impl<T: Real> Status<T> {
+    /// The motors are being driven.
+    pub fn enabled(&self) -> bool {
+        self.mode == Mode::Active
+    }
+    /// Some actuator hit its limit.
+    pub fn saturated(&self) -> bool {
+        self.saturation < T::one()
+    }
+}
+
+/// Telemetry of one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Telemetry<T> {
+    /// Task vector `X` (measured).
+    pub x: [T; 4],
+    /// `X'`.
+    pub x_d: [T; 4],
+    /// Planned `Xd`.
+    pub x_plan: [T; 4],
+    /// Compliant reference `Xc`.
+    pub xc: [T; 4],
+    /// Tracking error `e = X - Xc`.
+    pub e: [T; 4],
+    /// `e'`.
+    pub e_d: [T; 4],
+    /// `mu(t)`.
+    pub mu: T,
+    /// Sliding surface `S`.
+    pub s: [T; 4],
+    /// `|W|`.
+    pub w_norm: T,
+    /// RBF output `rho = W^T phi`.
+    pub rho: [T; 4],
+    /// Measured contact force `Fe` (N).
+    pub fe: T,
+    /// Desired force `Fd` (N).
+    pub fd: T,
+    /// Task-space command `tauX`.
+    pub tau_x: [T; 4],
+}
+
+impl<T: Real> Telemetry<T> {
+    fn zero() -> Self {
+        let z = [T::zero(); 4];
+        Self {
+            x: z,
+            x_d: z,
+            x_plan: z,
+            xc: z,
+            e: z,
+            e_d: z,
+            mu: T::zero(),
+            s: z,
+            w_norm: T::zero(),
+            rho: z,
+            fe: T::zero(),
+            fd: T::zero(),
+            tau_x: z,
+        }
+    }
+}
+
+/// Output of one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output<T> {
+    /// `[tau0, tau1..tau6]` (N m).
+    pub torques: [T; 7],
+    /// Status.
+    pub status: Status<T>,
+    /// Telemetry.
+    pub telemetry: Telemetry<T>,
+}
+
+/// Why a reconfiguration was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ReconfigureError {
+    /// The new configuration is invalid.
+    Invalid(ConfigError),
+    /// Not while Active.
+    Busy,
+}
+
+/// Per-step workspace and memory of the controller (the "Data" to `Config`'s "Model").
+#[derive(Clone, Copy, Debug)]
+struct State<T: Real> {
+    mode: Mode,
+    enable_requested: bool,
+    enabled_at: T,
+    mu0: T,
+    admittance: Admittance<T>,
+    weights: Weights<T>,
+    last_t: Option<T>,
+    refused_in_row: u32,
+    counters: FaultCounters,
+    latched: Faults,
+    telemetry: Telemetry<T>,
+    stage: Stage,
+}
+
+impl<T: Real> State<T> {
+    fn new(cfg: &Config<T>) -> Self {
+        Self {
+            mode: Mode::Standby,
+            enable_requested: false,
+            enabled_at: T::zero(),
+            mu0: cfg.funnel.mu0,
+            admittance: Admittance::rest(),
+            weights: [[T::zero(); NEURONS]; 4],
+            last_t: None,
+            refused_in_row: 0,
+            counters: FaultCounters::default(),
+            latched: Faults::NONE,
+            telemetry: Telemetry::zero(),
+            stage: Stage::Stabilize,
+        }
+    }
+}
+
+/// The flight controller.
+#[derive(Clone, Debug)]
+pub struct Controller<T: Real> {
+    cfg: Config<T>,
+    st: State<T>,
+}
+
+fn add<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
+    core::array::from_fn(|i| a[i] + b[i])
+}
+fn sub<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
+    core::array::from_fn(|i| a[i] - b[i])
+}
+
+impl<T: Real> Controller<T> {
+    /// A controller in Standby with a validated configuration.
+    pub fn new(cfg: Config<T>) -> Result<Self, ConfigError> {
+        let cfg = cfg.validated()?;
+        Ok(Self {
+            st: State::new(&cfg),
+            cfg,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &Config<T> {
+        &self.cfg
+    }
+
+    /// Replaces the configuration (not while Active). Memory (weights, filters) is reset.
+    pub fn reconfigure(&mut self, cfg: Config<T>) -> Result<(), ReconfigureError> {
+        if self.st.mode == Mode::Active {
+            return Err(ReconfigureError::Busy);
+        }
+        let cfg = cfg.validated().map_err(ReconfigureError::Invalid)?;
+        let (counters, latched, last_t, mode) = (
+            self.st.counters,
+            self.st.latched,
+            self.st.last_t,
+            self.st.mode,
+        );
+        self.cfg = cfg;
+        self.st = State::new(&self.cfg);
+        self.st.counters = counters;
+        self.st.latched = latched;
+        self.st.last_t = last_t;
+        self.st.mode = mode;
+        Ok(())
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> Mode {
+        self.st.mode
+    }
+
+    /// How many steps raised each fault since construction.
+    pub fn counters(&self) -> &FaultCounters {
+        &self.st.counters
+    }
+
+    /// The RBF weights.
+    pub fn weights(&self) -> &Weights<T> {
+        &self.st.weights
+    }
+
+    fn set_mode(&mut self, mode: Mode) {
+        #[cfg(feature = "defmt")]
+        if mode != self.st.mode {
+            defmt::info!("controller mode {} -> {}", self.st.mode, mode);
+        }
+        self.st.mode = mode;
+    }
+
+    /// Applies a mode command.
+    pub fn command(&mut self, cmd: Command) {
+        match cmd {
+            Command::Enable => {
+                if self.st.mode == Mode::Standby {
+                    self.st.enable_requested = true;
+                }
+            }
+            Command::Disable => {
+                if self.st.mode == Mode::Active {
+                    self.set_mode(Mode::Standby);
+                }
+                self.st.enable_requested = false;
+                self.st.admittance = Admittance::rest();
+            }
+            Command::Reset => {
+                let (counters, last_t) = (self.st.counters, self.st.last_t);
+                self.set_mode(Mode::Standby);
+                self.st = State::new(&self.cfg);
+                self.st.counters = counters;
+                self.st.last_t = last_t;
+            }
+            Command::Safe => {
+                self.set_mode(Mode::Safe);
+                self.st.latched |= Faults::SAFE_MODE;
+            }
+        }
+    }
+
+    /// Plausibility of a sensor frame.
+    fn check(&self, s: &Sensors<T>) -> Faults {
+        let scalars = [s.t, s.fe];
+        if !s
+            .q
+            .iter()
+            .chain(s.qd.iter())
+            .chain(scalars.iter())
+            .all(|v| v.is_finite())
+        {
+            return Faults::INPUT_NON_FINITE;
+        }
+        let l = &self.cfg.input_limits;
+        let within = |v: &T, lim: T| v.abs() <= lim;
+        let ok = s.q[..2].iter().all(|v| within(v, l.position))
+            && s.q[2..].iter().all(|v| within(v, l.angle))
+            && s.qd[..2].iter().all(|v| within(v, l.speed))
+            && s.qd[2..].iter().all(|v| within(v, l.rate))
+            && within(&s.fe, l.force);
+        let mut f = Faults::NONE;
+        if !ok {
+            f |= Faults::INPUT_OUT_OF_RANGE;
+        }
+        if let Some(last) = self.st.last_t {
+            if !(s.t > last) {
+                f |= Faults::TIME_NOT_MONOTONIC;
+            }
+        }
+        f
+    }
+
+    /// Finishes a step: counts, latches, and returns.
+    fn finish(&mut self, torques: [T; 7], faults: Faults, margin: T, saturation: T) -> Output<T> {
+        let refused = faults.contains(Faults::REFUSING);
+        let mut faults = faults;
+        if refused {
+            self.st.refused_in_row = self.st.refused_in_row.saturating_add(1);
+            if self.st.refused_in_row >= self.cfg.fault_limit && self.st.mode != Mode::Safe {
+                self.set_mode(Mode::Safe);
+                faults |= Faults::SAFE_MODE;
+            }
+        } else {
+            self.st.refused_in_row = 0;
+        }
+        self.st.counters.record(faults);
+        self.st.latched |= faults;
+        Output {
+            torques,
+            status: Status {
+                stage: self.st.stage,
+                mode: self.st.mode,
+                funnel_margin: margin,
+                saturation,
+                faults,
+                latched: self.st.latched,
+            },
+            telemetry: self.st.telemetry,
+        }
+    }
+
+    /// A refused step: zero torques, state not advanced.
+    fn refuse(&mut self, faults: Faults) -> Output<T> {
+        self.finish([T::zero(); 7], faults, T::zero(), T::one())
+    }
+
+    /// One control step.
+    pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
+        let input = self.check(s);
+        if !input.is_empty() {
+            return self.refuse(input);
+        }
+        self.st.last_t = Some(s.t);
+        let cfg = self.cfg;
+        let reference = reference(&cfg.mission, s.t);
+        self.st.stage = reference.stage;
+        let q = RobotVector::from(s.q);
+        let qd = RobotVector::from(s.qd);
+        let model = reduced_model(&cfg.model, &q, &qd)
+            .and_then(|r| task_model(&cfg.model, &q, &qd, &r).map(|t| (r, t)));
+        let (reduced, task) = match model {
+            Ok(m) => m,
+            Err(ModelError::NonFinite) => return self.refuse(Faults::INPUT_NON_FINITE),
+            Err(_) => return self.refuse(Faults::MODEL_SINGULAR),
+        };
+
+        // Impedance outer loop, off in stage 1 and while not driving.
+        let z = T::zero();
+        let fe = [z, z, s.fe, z];
+        let fd = [z, z, reference.force, z];
+        let mut next_admittance = self.st.admittance;
+        if self.st.mode == Mode::Active && reference.stage != Stage::Stabilize {
+            next_admittance.update(&cfg.impedance, &sub(&fe, &fd), cfg.dt);
+        } else {
+            next_admittance = Admittance::rest();
+        }
+        let xc = add(&reference.x, &next_admittance.eps);
+        let xc_d = add(&reference.xd, &next_admittance.eps_d);
+        let xc_dd = add(&reference.xdd, &next_admittance.eps_dd);
+        let x: [T; 4] = task.x.into();
+        let x_d: [T; 4] = task.xd.into();
+        let e = sub(&x, &xc);
+        let e_d = sub(&x_d, &xc_d);
+
+        let mut faults = Faults::NONE;
+        if self.st.mode == Mode::Standby
+            && (cfg.auto_enable || self.st.enable_requested)
+            && s.t >= cfg.motor_start
+        {
+            let (mu0, widened) = initial_mu0(&cfg.funnel, &e);
+            if widened {
+                faults |= Faults::FUNNEL_WIDENED;
+            }
+            self.st.mu0 = mu0;
+            self.st.enabled_at = s.t;
+            self.st.enable_requested = false;
+            self.set_mode(Mode::Active);
+        }
+        let active = self.st.mode == Mode::Active;
+        let elapsed = if active { s.t - self.st.enabled_at } else { z };
+        let perf = performance(&cfg.funnel, self.st.mu0, elapsed);
+        let f = &cfg.funnel;
+        let tr: [Transformed<T>; 4] = core::array::from_fn(|i| {
+            transform(
+                &perf,
+                f.kappa_lo[i],
+                f.kappa_hi[i],
+                f.edge,
+                cfg.ppc.slope[i],
+                e[i],
+                e_d[i],
+            )
+        });
+        let margin = tr.iter().fold(T::one(), |m, t| m.min(t.margin));
+        let sv: [T; 4] = core::array::from_fn(|i| tr[i].s);
+
+        let mut y = [z; INPUTS];
+        for i in 0..4 {
+            y[i] = e[i];
+            y[4 + i] = e_d[i];
+            y[8 + i] = reference.x[i];
+            y[12 + i] = reference.xd[i];
+            y[16 + i] = reference.xdd[i];
+        }
+        let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
+        let phi = rbf::activations(&cfg.rbf, &y);
+        let rho = if use_rbf {
+            rbf::output(&self.st.weights, &phi)
+        } else {
+            [z; 4]
+        };
+
+        let mut torques = [z; 7];
+        let mut tau_x = [z; 4];
+        let mut saturation = T::one();
+        if active {
+            tau_x = match cfg.law {
+                LawKind::Ppc => {
+                    let edd = ppc_error_acceleration(&cfg.ppc, &perf, &tr, &e, &e_d, &rho);
+                    let xdd = Vector4::from(add(&xc_dd, &edd));
+                    (task.mass * xdd + task.bias).into()
+                }
+                LawKind::Pd => pd_force(&cfg.pd, &e, &e_d),
+            };
+            if cfg.force_feedforward {
+                tau_x[2] -= s.fe;
+            }
+            let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
+            let Some(d) = distribute(
+                &reduced.actuation,
+                &tau_c,
+                &SVector::zeros(),
+                &cfg.torque_limit,
+            ) else {
+                return self.refuse(Faults::DISTRIBUTION_SINGULAR);
+            };
+            if !d.torques.iter().all(|t| t.is_finite()) {
+                return self.refuse(Faults::OUTPUT_NON_FINITE);
+            }
+            torques = d.torques.into();
+            saturation = d.scale;
+            if tr.iter().any(|t| t.clamped) {
+                faults |= Faults::FUNNEL_EDGE;
+            }
+            if use_rbf {
+                rbf::update(&cfg.rbf, &mut self.st.weights, &phi, &sv, cfg.dt);
+            }
+            self.st.admittance = next_admittance;
+        } else {
+            self.st.admittance = Admittance::rest();
+        }
+        if self.st.mode == Mode::Safe {
+            torques = [z; 7];
+        }
+
+        self.st.telemetry = Telemetry {
+            x,
+            x_d,
+            x_plan: reference.x,
+            xc,
+            e,
+            e_d,
+            mu: perf.mu,
+            s: sv,
+            w_norm: rbf::norm(&self.st.weights),
+            rho,
+            fe: s.fe,
+            fd: reference.force,
+            tau_x,
+        };
+        self.finish(torques, faults, margin, saturation)
+    }
+}

@@ -1,0 +1,129 @@
+//! Prescribed performance (paper Eqs. 20-30, notes Section 6).
+//!
+//! The performance function `mu(t) = (mu0 - muinf) exp(-alpha t) + muinf` bounds each task
+//! error `-kappa_lo mu < e_i < kappa_hi mu`. With `nu = e / mu`, the transformed error
+//! `e_delta = 1/2 ln((kappa_lo + nu) / (kappa_hi - nu))` (Eq. 25; `atanh(nu)` for symmetric
+//! bounds) is unbounded as `nu` reaches a bound, so keeping `e_delta` finite keeps the
+//! error inside the funnel. `e_delta' = xi (e' - e mu'/mu)` with
+//! `xi = (1 / 2 mu) (1 / (kappa_lo + nu) + 1 / (kappa_hi - nu))`, and the sliding surface is
+//! `S = slope e_delta + e_delta'` (Eq. 28).
+//!
+//! At or beyond the edge the transformation is evaluated at `nu` clamped to `edge` times the
+//! bound: finite, and flagged by the caller.
+
+use crate::config::FunnelConfig;
+use crate::real::{c, Real};
+
+/// `mu` and its first two time derivatives at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Performance<T> {
+    /// `mu(t)`.
+    pub mu: T,
+    /// `mu'(t)`.
+    pub mu_d: T,
+    /// `mu''(t)`.
+    pub mu_dd: T,
+}
+
+/// `mu`, `mu'`, `mu''` at time `t` since enable, with initial value `mu0`.
+pub fn performance<T: Real>(cfg: &FunnelConfig<T>, mu0: T, t: T) -> Performance<T> {
+    let span = mu0 - cfg.mu_inf;
+    let decay = (-cfg.alpha * t.max(T::zero())).exp();
+    Performance {
+        mu: span * decay + cfg.mu_inf,
+        mu_d: -cfg.alpha * span * decay,
+        mu_dd: cfg.alpha * cfg.alpha * span * decay,
+    }
+}
+
+/// The transformed error of one task component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transformed<T> {
+    /// `nu = e / mu` before clamping.
+    pub nu: T,
+    /// `e_delta`.
+    pub e_delta: T,
+    /// `e_delta'`.
+    pub e_delta_d: T,
+    /// `xi`.
+    pub xi: T,
+    /// `xi'`.
+    pub xi_d: T,
+    /// `S = slope e_delta + e_delta'`.
+    pub s: T,
+    /// `e' - e mu'/mu` (appears throughout Eq. 33).
+    pub r: T,
+    /// Fraction of the funnel half-width left towards the nearer bound (1 at the centre,
+    /// 0 at the bound, negative outside).
+    pub margin: T,
+    /// The transformation was evaluated at the clamp.
+    pub clamped: bool,
+}
+
+/// Transforms one error component `(e, e')` with bounds `(kappa_lo, kappa_hi)`.
+pub fn transform<T: Real>(
+    perf: &Performance<T>,
+    kappa_lo: T,
+    kappa_hi: T,
+    edge: T,
+    slope: T,
+    e: T,
+    e_d: T,
+) -> Transformed<T> {
+    let half = c::<T>(0.5);
+    let mu = perf.mu;
+    let nu = e / mu;
+    let margin = ((kappa_hi - nu) / kappa_hi).min((kappa_lo + nu) / kappa_lo);
+    let (lo, hi) = (-kappa_lo * edge, kappa_hi * edge);
+    // `!(nu >= lo)` also catches NaN, which is then clamped too.
+    let clamped = !(nu >= lo && nu <= hi);
+    let nu_c = if nu > hi {
+        hi
+    } else if nu >= lo {
+        nu
+    } else {
+        lo
+    };
+    let a = kappa_lo + nu_c;
+    let b = kappa_hi - nu_c;
+    let e_delta = half * (a / b).ln();
+    let xi = half / mu * (T::one() / a + T::one() / b);
+    let r = e_d - e * perf.mu_d / mu;
+    let nu_d = r / mu;
+    let xi_d = -perf.mu_d / mu * xi + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d;
+    let e_delta_d = xi * r;
+    Transformed {
+        nu,
+        e_delta,
+        e_delta_d,
+        xi,
+        xi_d,
+        s: slope * e_delta + e_delta_d,
+        r,
+        margin,
+        clamped,
+    }
+}
+
+/// The `mu0` to use at enable: the configured one, or, with the `Widen` policy and an
+/// initial error outside `edge` of the funnel, one that places the largest initial error
+/// at `1 / widen_factor` of it. Returns `(mu0, widened)`.
+pub fn initial_mu0<T: Real>(cfg: &FunnelConfig<T>, e: &[T; 4]) -> (T, bool) {
+    let mut need = T::zero();
+    for i in 0..4 {
+        let bound = if e[i] >= T::zero() {
+            cfg.kappa_hi[i]
+        } else {
+            cfg.kappa_lo[i]
+        };
+        need = need.max(e[i].abs() / bound);
+    }
+    match cfg.initial_policy {
+        crate::config::InitialFunnelPolicy::Widen
+            if need.is_finite() && need >= cfg.mu0 * cfg.edge =>
+        {
+            (need * cfg.widen_factor, true)
+        }
+        _ => (cfg.mu0, false),
+    }
+}

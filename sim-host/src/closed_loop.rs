@@ -1,0 +1,155 @@
+//! The closed loop: the plant, the sensors, and a controller endpoint (in process here;
+//! across a link in `link`), one row of trace per control step.
+
+use std::time::Instant;
+
+use controller::model::task_vector;
+use controller::{Output, Sensors};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+use crate::plant::{CaptureReport, Plant, PlantError};
+use crate::scenario::{Noise, Scenario};
+use crate::trace::TraceRow;
+
+/// Something that turns a sensor frame into an actuator output: the controller in this
+/// process, or a controller at the other end of a link.
+pub trait Endpoint {
+    /// One lockstep exchange for control step `k`.
+    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String>;
+}
+
+/// The controller in this process.
+#[derive(Debug)]
+pub struct InProcess(pub controller::Controller<f64>);
+
+impl Endpoint for InProcess {
+    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String> {
+        Ok(self.0.step(sensors))
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// The plant could not be formed or advanced.
+    Plant(PlantError),
+    /// The endpoint failed.
+    Endpoint(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Plant(e) => write!(f, "plant: {e}"),
+            RunError::Endpoint(e) => write!(f, "controller link: {e}"),
+        }
+    }
+}
+impl std::error::Error for RunError {}
+
+/// The record of one closed-loop run.
+#[derive(Debug)]
+pub struct RunRecord {
+    /// One row per control step.
+    pub rows: Vec<TraceRow>,
+    /// The capture.
+    pub capture: CaptureReport,
+    /// Wall-clock time of the loop (s).
+    pub wall_time: f64,
+    /// Time since capture at which the controller first reported Active (s).
+    pub enabled_at: Option<f64>,
+}
+
+/// Seeded sensor noise.
+struct SensorNoise {
+    rng: StdRng,
+    cfg: Noise,
+}
+
+impl SensorNoise {
+    fn new(cfg: Noise) -> Self {
+        Self {
+            rng: StdRng::seed_from_u64(cfg.seed),
+            cfg,
+        }
+    }
+    fn sample(&mut self, sigma: f64) -> f64 {
+        if sigma > 0.0 {
+            Normal::new(0.0, sigma)
+                .map(|n| n.sample(&mut self.rng))
+                .unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    }
+    fn apply(&mut self, s: &mut Sensors<f64>) {
+        let c = self.cfg;
+        for i in 0..9 {
+            let (p, v) = if i < 2 {
+                (c.position, c.speed)
+            } else {
+                (c.angle, c.rate)
+            };
+            s.q[i] += self.sample(p);
+            s.qd[i] += self.sample(v);
+        }
+        s.fe += self.sample(c.force);
+    }
+}
+
+/// Flies a scenario against an endpoint. `on_step` is called after every step (progress).
+pub fn fly(
+    scenario: &Scenario,
+    endpoint: &mut dyn Endpoint,
+    mut on_step: impl FnMut(u64, u64),
+) -> Result<RunRecord, RunError> {
+    let config = scenario.plant_config();
+    let (mut plant, capture) = Plant::capture(
+        config,
+        &scenario.initial.q(),
+        &controller::model::RobotVector::zeros(),
+        &scenario.initial.target_velocity(),
+    )
+    .map_err(RunError::Plant)?;
+    let dt = config.dt;
+    let steps = (scenario.duration / dt).round() as u64;
+    let mut noise = SensorNoise::new(scenario.noise);
+    let mut rows = Vec::with_capacity(steps as usize + 1);
+    let mut enabled_at = None;
+    let start = Instant::now();
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let (q, qd) = (plant.q(), plant.qd());
+        let contact = plant.contact(plant.z(), plant.zd());
+        let mut sensors = Sensors {
+            t,
+            q: q.into(),
+            qd: qd.into(),
+            fe: contact.force,
+        };
+        noise.apply(&mut sensors);
+        let out = endpoint.exchange(k, &sensors).map_err(RunError::Endpoint)?;
+        if enabled_at.is_none() && out.status.enabled() {
+            enabled_at = Some(t);
+        }
+        rows.push(TraceRow::new(
+            t,
+            &plant,
+            task_vector(&config.params, &q).into(),
+            contact.force,
+            &out,
+        ));
+        if k < steps {
+            plant.step(&out.torques).map_err(RunError::Plant)?;
+        }
+        on_step(k, steps);
+    }
+    Ok(RunRecord {
+        rows,
+        capture,
+        wall_time: start.elapsed().as_secs_f64(),
+        enabled_at,
+    })
+}

@@ -1,0 +1,226 @@
+//! Scenario files (TOML): the true plant, the controller's nominal model and gains, the
+//! initial state and capture velocity, the environment, the reference profile, torque
+//! limits and seeded sensor noise. The paper's mission is [`Scenario::default`];
+//! `sim-host scenario --print-default` writes it out.
+
+use std::path::Path;
+
+use controller::config::Config;
+use controller::model::{Params, RobotVector, TargetVector};
+use serde::{Deserialize, Serialize};
+
+use crate::plant::{Environment, PlantConfig};
+
+/// Initial state at capture.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// Carrier centroid `[x0, y0]` (m).
+    pub carrier_position: [f64; 2],
+    /// `[th0, th1..th6]` (deg).
+    pub angles_deg: [f64; 7],
+    /// Target velocity just before capture `[xt', yt']` (m/s). **Ours**.
+    pub target_velocity: [f64; 2],
+    /// Target rate just before capture `tht'` (rad/s). **Ours**.
+    pub target_rate: f64,
+}
+
+impl Default for Initial {
+    fn default() -> Self {
+        Self {
+            carrier_position: [0.3, 0.3],
+            angles_deg: [10.0, 120.0, -60.0, -60.0, 60.0, 60.0, 60.0],
+            target_velocity: [0.02, -0.05],
+            target_rate: 0.01,
+        }
+    }
+}
+
+impl Initial {
+    /// `q` in SI units.
+    pub fn q(&self) -> RobotVector<f64> {
+        let mut q = RobotVector::zeros();
+        q[0] = self.carrier_position[0];
+        q[1] = self.carrier_position[1];
+        for (i, a) in self.angles_deg.iter().enumerate() {
+            q[2 + i] = a.to_radians();
+        }
+        q
+    }
+    /// Pre-capture target velocity `[xt', yt', tht']`.
+    pub fn target_velocity(&self) -> TargetVector<f64> {
+        TargetVector::new(
+            self.target_velocity[0],
+            self.target_velocity[1],
+            self.target_rate,
+        )
+    }
+}
+
+/// The true plant.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// True physical parameters.
+    pub params: Params<f64>,
+    /// RK4 substeps per control step.
+    pub substeps: u32,
+}
+
+/// Seeded white Gaussian noise added to every sensor frame (standard deviations).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// On `x0, y0` (m).
+    pub position: f64,
+    /// On the angles (rad).
+    pub angle: f64,
+    /// On `x0', y0'` (m/s).
+    pub speed: f64,
+    /// On the angular rates (rad/s).
+    pub rate: f64,
+    /// On the contact force (N).
+    pub force: f64,
+}
+
+/// One simulation scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name, for reports.
+    pub name: String,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Initial state at capture.
+    pub initial: Initial,
+    /// The true plant.
+    pub plant: PlantSection,
+    /// The jack.
+    pub environment: Environment,
+    /// The controller's configuration, including its nominal model.
+    pub controller: Config<f64>,
+    /// Sensor noise.
+    pub noise: Noise,
+}
+
+/// Our default model error: the controller believes the target is 10 % lighter and 10 %
+/// less inertial than it is (notes Section 8).
+pub const MODEL_ERROR: f64 = 0.9;
+
+impl Default for Scenario {
+    fn default() -> Self {
+        let mut controller = Config::paper();
+        controller.model.target_mass *= MODEL_ERROR;
+        controller.model.target_inertia *= MODEL_ERROR;
+        Self {
+            name: "paper mission, 10 % target model error".into(),
+            duration: 25.0,
+            initial: Initial::default(),
+            plant: PlantSection {
+                params: Params::paper(),
+                substeps: 1,
+            },
+            environment: Environment::default(),
+            controller,
+            noise: Noise::default(),
+        }
+    }
+}
+
+/// Why a scenario was refused.
+#[derive(Debug)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    Io(String, std::io::Error),
+    /// TOML syntax or an unknown/missing key (the message names the key and the line).
+    Parse(String),
+    /// A value is invalid (the message names the field).
+    Invalid(String),
+}
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScenarioError::Io(p, e) => write!(f, "cannot read scenario {p}: {e}"),
+            ScenarioError::Parse(m) => write!(f, "scenario: {m}"),
+            ScenarioError::Invalid(m) => write!(f, "scenario: {m}"),
+        }
+    }
+}
+impl std::error::Error for ScenarioError {}
+
+impl Scenario {
+    /// Parses and validates a scenario from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Reads a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io(path.display().to_string(), e))?;
+        Self::from_toml(&text)
+    }
+
+    /// The scenario as TOML.
+    pub fn to_toml(&self) -> String {
+        // Serialization of these plain structs cannot fail.
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |m: String| Err(ScenarioError::Invalid(m));
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return bad("`duration` must be > 0".into());
+        }
+        self.plant
+            .params
+            .validated()
+            .map_err(|e| ScenarioError::Invalid(format!("plant.params: {e}")))?;
+        if self.plant.substeps == 0 {
+            return bad("`plant.substeps` must be >= 1".into());
+        }
+        let env = &self.environment;
+        if !(env.stiffness >= 0.0 && env.damping >= 0.0 && env.mouth.is_finite() && env.depth > 0.0)
+        {
+            return bad("`environment`: stiffness and damping must be >= 0, depth > 0".into());
+        }
+        self.controller
+            .validated()
+            .map_err(|e| ScenarioError::Invalid(format!("controller: {e}")))?;
+        let i = &self.initial;
+        if !(i
+            .carrier_position
+            .iter()
+            .chain(&i.angles_deg)
+            .chain(&i.target_velocity)
+            .all(|v| v.is_finite())
+            && i.target_rate.is_finite())
+        {
+            return bad("`initial`: values must be finite".into());
+        }
+        let n = &self.noise;
+        if ![n.position, n.angle, n.speed, n.rate, n.force]
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return bad("`noise`: standard deviations must be finite and >= 0".into());
+        }
+        Ok(())
+    }
+
+    /// The plant configuration.
+    pub fn plant_config(&self) -> PlantConfig {
+        PlantConfig {
+            params: self.plant.params,
+            environment: self.environment,
+            dt: self.controller.dt,
+            substeps: self.plant.substeps,
+        }
+    }
+}

@@ -1,0 +1,191 @@
+//! `trace.csv`: one row per control step, SI units and radians.
+
+use std::io::Write;
+
+use controller::Output;
+
+use crate::plant::Plant;
+
+/// The required columns, in order (issue: exact header names); more follow.
+pub const REQUIRED_COLUMNS: [&str; 59] = [
+    "t",
+    "x0",
+    "y0",
+    "th0",
+    "th1",
+    "th2",
+    "th3",
+    "th4",
+    "th5",
+    "th6",
+    "dx0",
+    "dy0",
+    "dth0",
+    "dth1",
+    "dth2",
+    "dth3",
+    "dth4",
+    "dth5",
+    "dth6",
+    "xt",
+    "yt",
+    "tht",
+    "X1",
+    "X2",
+    "X3",
+    "X4",
+    "Xd1",
+    "Xd2",
+    "Xd3",
+    "Xd4",
+    "Xc1",
+    "Xc2",
+    "Xc3",
+    "Xc4",
+    "mu",
+    "Fe",
+    "Fd",
+    "tau0",
+    "tau1",
+    "tau2",
+    "tau3",
+    "tau4",
+    "tau5",
+    "tau6",
+    "stage",
+    "faults",
+    // Extra columns.
+    "e1",
+    "e2",
+    "e3",
+    "e4",
+    "S1",
+    "S2",
+    "S3",
+    "S4",
+    "w_norm",
+    "funnel_margin",
+    "saturation",
+    "mode",
+    "enabled",
+];
+
+/// One step of the closed loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceRow {
+    /// Time since capture (s).
+    pub t: f64,
+    /// True `q`.
+    pub q: [f64; 9],
+    /// True `q'`.
+    pub qd: [f64; 9],
+    /// True target pose.
+    pub qt: [f64; 3],
+    /// True task vector `X` (from the true state).
+    pub x: [f64; 4],
+    /// Planned `Xd`.
+    pub xd: [f64; 4],
+    /// Compliant reference `Xc`.
+    pub xc: [f64; 4],
+    /// Controller's tracking error `e = X - Xc` (from its measurements).
+    pub e: [f64; 4],
+    /// Sliding surface.
+    pub s: [f64; 4],
+    /// `mu(t)`.
+    pub mu: f64,
+    /// True contact force (N).
+    pub fe: f64,
+    /// Desired force (N).
+    pub fd: f64,
+    /// Torques applied over the following step.
+    pub tau: [f64; 7],
+    /// Stage (1-3).
+    pub stage: u8,
+    /// Fault flags of the step.
+    pub faults: u32,
+    /// `|W|`.
+    pub w_norm: f64,
+    /// Funnel margin.
+    pub funnel_margin: f64,
+    /// Saturation factor.
+    pub saturation: f64,
+    /// Mode (0 standby, 1 active, 2 safe).
+    pub mode: u8,
+}
+
+impl TraceRow {
+    /// Assembles a row from the plant and the controller's output.
+    pub fn new(t: f64, plant: &Plant, x: [f64; 4], fe: f64, out: &Output<f64>) -> Self {
+        let tel = &out.telemetry;
+        Self {
+            t,
+            q: plant.q().into(),
+            qd: plant.qd().into(),
+            qt: plant.qt().into(),
+            x,
+            xd: tel.x_plan,
+            xc: tel.xc,
+            e: tel.e,
+            s: tel.s,
+            mu: tel.mu,
+            fe,
+            fd: tel.fd,
+            tau: out.torques,
+            stage: out.status.stage as u8,
+            faults: out.status.faults.0,
+            w_norm: tel.w_norm,
+            funnel_margin: out.status.funnel_margin,
+            saturation: out.status.saturation,
+            mode: match out.status.mode {
+                controller::Mode::Standby => 0,
+                controller::Mode::Active => 1,
+                controller::Mode::Safe => 2,
+            },
+        }
+    }
+
+    /// Whether the controller was driving the motors.
+    pub fn enabled(&self) -> bool {
+        self.mode == 1
+    }
+
+    fn fields(&self) -> Vec<String> {
+        let mut v: Vec<String> = Vec::with_capacity(REQUIRED_COLUMNS.len());
+        let mut push = |x: f64| v.push(format!("{x}"));
+        push(self.t);
+        self.q
+            .iter()
+            .chain(&self.qd)
+            .chain(&self.qt)
+            .chain(&self.x)
+            .chain(&self.xd)
+            .chain(&self.xc)
+            .for_each(|x| push(*x));
+        push(self.mu);
+        push(self.fe);
+        push(self.fd);
+        self.tau.iter().for_each(|x| push(*x));
+        v.push(self.stage.to_string());
+        v.push(self.faults.to_string());
+        let mut push = |x: f64| v.push(format!("{x}"));
+        self.e.iter().chain(&self.s).for_each(|x| push(*x));
+        push(self.w_norm);
+        push(self.funnel_margin);
+        push(self.saturation);
+        v.push(self.mode.to_string());
+        v.push(u8::from(self.enabled()).to_string());
+        v
+    }
+}
+
+/// Writes the rows as CSV (floats in shortest round-trip form: two identical runs give
+/// byte-identical files).
+pub fn write_csv<W: Write>(rows: &[TraceRow], out: W) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(REQUIRED_COLUMNS)?;
+    for r in rows {
+        w.write_record(r.fields())?;
+    }
+    w.flush()?;
+    Ok(())
+}
