@@ -38,8 +38,8 @@ pub use frame::{
     crc32c, decode_frame, encode_frame, wire_len, Encoder, Header, MAX_WIRE_FRAME_LEN,
     PROTOCOL_VERSION,
 };
-pub use message::Heartbeat;
 pub use message::{
-    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Hello, Message,
-    MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry, WireFloat, MAX_PAYLOAD_LEN,
+    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Heartbeat, Hello,
+    Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry, WireFloat,
+    MAX_PAYLOAD_LEN,
 };
