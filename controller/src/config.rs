@@ -318,7 +318,10 @@ impl<T: Real> Default for Config<T> {
 }
 
 impl<T: Real> Config<T> {
-    /// The paper's scenario: its gains, the literal profile... except where marked ours.
+    /// The paper's gains and parameters; where the paper is silent, ours (marked). The
+    /// reference profile is the smoothed one (ours): the literal profile's velocity kinks
+    /// cost millimetres of transient error (docs/RESULTS.md); select `Profile::Literal` to
+    /// fly exactly what the paper printed.
     pub fn paper() -> Self {
         let four = |x: f64| [c::<T>(x); 4];
         let centres = [-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8].map(c::<T>);
@@ -363,11 +366,11 @@ impl<T: Real> Config<T> {
                 leak: four(1.0),
             },
             pd: PdConfig {
-                // Matched to PPC's small-error gains (slope*K = 75 /s^2, slope + K = 20 /s)
-                // times the nominal task inertia at the capture configuration; see
-                // docs/CONTROLLER.md.
-                kp: [c(22500.0), c(7100.0), c(11300.0), c(560.0)],
-                kd: [c(6000.0), c(1900.0), c(3000.0), c(150.0)],
+                // Matched to PPC's small-error dynamics (slope K = 75 1/s^2,
+                // slope + K = 20 1/s) times the diagonal of the nominal MX at the capture
+                // configuration, [1170, 60.1, 70.1, 100.1]; see docs/CONTROLLER.md.
+                kp: [c(87_800.0), c(4_510.0), c(5_260.0), c(7_510.0)],
+                kd: [c(23_400.0), c(1_200.0), c(1_400.0), c(2_000.0)],
             },
             torque_limit: [inf; 7],
             input_limits: InputLimits {

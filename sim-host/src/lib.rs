@@ -2,6 +2,7 @@
 //! the closed loop and its records, and the command-line tools built on them.
 pub mod closed_loop;
 pub mod commands;
+pub mod link;
 pub mod plant;
 pub mod scenario;
 pub mod summary;

@@ -96,6 +96,8 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// The paper's claims.
     pub claims: Vec<Claim>,
+    /// What the capture did.
+    pub capture: crate::plant::CaptureReport,
 }
 
 fn accuracy(rows: &[TraceRow], from: f64, to: f64) -> Option<Accuracy> {
@@ -247,6 +249,7 @@ pub fn summarize(
             0.0
         },
         claims,
+        capture: run.capture,
     }
 }
 

@@ -1,6 +1,7 @@
 //! One module per `sim-host` subcommand.
 pub mod drift;
 pub mod model;
+pub mod run;
 
 /// Parses a comma-separated list of exactly `N` finite numbers.
 pub fn parse_vector<const N: usize>(name: &str, text: &str) -> Result<[f64; N], String> {
