@@ -13,6 +13,7 @@
 #![no_std]
 
 pub mod config;
+pub mod config_keys;
 pub mod controller;
 pub mod distribution;
 pub mod faults;

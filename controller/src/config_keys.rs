@@ -1,0 +1,497 @@
+//! The configuration key table: a stable `u16` key for every scalar of [`Config`], the
+//! addressing used by `ConfigSet` / `ConfigSetBatch` on the HIL link (docs/PROTOCOL.md,
+//! "Configuration key table").
+//!
+//! Arrays are addressed element by element; enums and bools travel as small integers,
+//! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
+//! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
+//! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
+//! limits, `0x09xx` input limits). **A key, once published, keeps its meaning**: new
+//! parameters get new keys.
+//!
+//! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
+
+use crate::config::{Config, InitialFunnelPolicy, LawKind, Profile};
+use crate::real::Real;
+
+/// Why [`set`] refused a value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum KeyError {
+    /// The key is not in the table.
+    UnknownKey,
+    /// NaN or infinite (`+inf` is allowed for the torque limits: "no limit").
+    NonFinite,
+    /// Not a valid enum index, bool (0 or 1) or integer for the key.
+    OutOfRange,
+}
+
+/// How a key's value is carried (for documentation and tools).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyKind {
+    /// A finite real in the field's SI unit.
+    Real,
+    /// A real > 0 or `+inf` (= off): the torque limits.
+    Limit,
+    /// 0 = false, 1 = true.
+    Bool,
+    /// `LawKind`: 0 = Ppc, 1 = Pd.
+    Law,
+    /// `Profile`: 0 = Literal, 1 = Smoothed.
+    Profile,
+    /// `InitialFunnelPolicy`: 0 = Widen, 1 = Clamp.
+    Policy,
+    /// An integer 0 ..= 2^32 - 1.
+    Count,
+}
+
+impl KeyKind {
+    /// Short name used in the documented table.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Real => "real",
+            Self::Limit => "real > 0 or +inf",
+            Self::Bool => "bool: 0 false, 1 true",
+            Self::Law => "enum: 0 ppc, 1 pd",
+            Self::Profile => "enum: 0 literal, 1 smoothed",
+            Self::Policy => "enum: 0 widen, 1 clamp",
+            Self::Count => "integer (u32)",
+        }
+    }
+}
+
+fn to_f64<T: Real>(v: T) -> f64 {
+    nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN)
+}
+
+/// Whether `v` is an integer in `0..=max`.
+fn integer(v: f64, max: f64) -> Result<f64, KeyError> {
+    if !v.is_finite() {
+        Err(KeyError::NonFinite)
+    } else if v >= 0.0 && v <= max && libm::trunc(v) == v {
+        Ok(v)
+    } else {
+        Err(KeyError::OutOfRange)
+    }
+}
+
+struct Num;
+impl Num {
+    const KIND: KeyKind = KeyKind::Real;
+    fn get<T: Real>(v: &T) -> f64 {
+        to_f64(*v)
+    }
+    fn set<T: Real>(slot: &mut T, v: f64) -> Result<(), KeyError> {
+        if !v.is_finite() {
+            return Err(KeyError::NonFinite);
+        }
+        *slot = nalgebra::convert(v);
+        Ok(())
+    }
+}
+
+struct Lim;
+impl Lim {
+    const KIND: KeyKind = KeyKind::Limit;
+    fn get<T: Real>(v: &T) -> f64 {
+        to_f64(*v)
+    }
+    fn set<T: Real>(slot: &mut T, v: f64) -> Result<(), KeyError> {
+        if v.is_nan() || v == f64::NEG_INFINITY {
+            return Err(KeyError::NonFinite);
+        }
+        *slot = nalgebra::convert(v);
+        Ok(())
+    }
+}
+
+struct Flag;
+impl Flag {
+    const KIND: KeyKind = KeyKind::Bool;
+    fn get(v: &bool) -> f64 {
+        if *v {
+            1.0
+        } else {
+            0.0
+        }
+    }
+    fn set(slot: &mut bool, v: f64) -> Result<(), KeyError> {
+        *slot = integer(v, 1.0)? == 1.0;
+        Ok(())
+    }
+}
+
+struct LawK;
+impl LawK {
+    const KIND: KeyKind = KeyKind::Law;
+    fn get(v: &LawKind) -> f64 {
+        match v {
+            LawKind::Ppc => 0.0,
+            LawKind::Pd => 1.0,
+        }
+    }
+    fn set(slot: &mut LawKind, v: f64) -> Result<(), KeyError> {
+        *slot = if integer(v, 1.0)? == 0.0 {
+            LawKind::Ppc
+        } else {
+            LawKind::Pd
+        };
+        Ok(())
+    }
+}
+
+struct ProfileK;
+impl ProfileK {
+    const KIND: KeyKind = KeyKind::Profile;
+    fn get(v: &Profile) -> f64 {
+        match v {
+            Profile::Literal => 0.0,
+            Profile::Smoothed => 1.0,
+        }
+    }
+    fn set(slot: &mut Profile, v: f64) -> Result<(), KeyError> {
+        *slot = if integer(v, 1.0)? == 0.0 {
+            Profile::Literal
+        } else {
+            Profile::Smoothed
+        };
+        Ok(())
+    }
+}
+
+struct PolicyK;
+impl PolicyK {
+    const KIND: KeyKind = KeyKind::Policy;
+    fn get(v: &InitialFunnelPolicy) -> f64 {
+        match v {
+            InitialFunnelPolicy::Widen => 0.0,
+            InitialFunnelPolicy::Clamp => 1.0,
+        }
+    }
+    fn set(slot: &mut InitialFunnelPolicy, v: f64) -> Result<(), KeyError> {
+        *slot = if integer(v, 1.0)? == 0.0 {
+            InitialFunnelPolicy::Widen
+        } else {
+            InitialFunnelPolicy::Clamp
+        };
+        Ok(())
+    }
+}
+
+struct Count;
+impl Count {
+    const KIND: KeyKind = KeyKind::Count;
+    fn get(v: &u32) -> f64 {
+        f64::from(*v)
+    }
+    fn set(slot: &mut u32, v: f64) -> Result<(), KeyError> {
+        // Exact: an integer in 0..=u32::MAX converts without loss.
+        *slot = integer(v, f64::from(u32::MAX))? as u32;
+        Ok(())
+    }
+}
+
+macro_rules! key_table {
+    ($($key:literal, $name:literal, $kind:ident, ($($path:tt)+);)*) => {
+        /// Every key, in table order.
+        pub const KEYS: [u16; KEY_COUNT] = [$($key),*];
+        /// The field each key addresses (same order as [`KEYS`]).
+        pub const NAMES: [&str; KEY_COUNT] = [$($name),*];
+        /// How each key's value is carried (same order as [`KEYS`]).
+        pub const KINDS: [KeyKind; KEY_COUNT] = [$($kind::KIND),*];
+
+        /// The value of `key` in `cfg`, as carried on the wire; `None` for an unknown key.
+        pub fn get<T: Real>(cfg: &Config<T>, key: u16) -> Option<f64> {
+            match key {
+                $($key => Some($kind::get(&cfg.$($path)+)),)*
+                _ => None,
+            }
+        }
+
+        /// Sets `key` of `cfg` to `value`. Checks only what one value can show (finite,
+        /// enum/bool/integer range); the whole configuration is validated by
+        /// [`Config::validated`]. `cfg` is unchanged on error.
+        pub fn set<T: Real>(cfg: &mut Config<T>, key: u16, value: f64) -> Result<(), KeyError> {
+            match key {
+                $($key => $kind::set(&mut cfg.$($path)+, value),)*
+                _ => Err(KeyError::UnknownKey),
+            }
+        }
+    };
+}
+
+/// Number of keys.
+pub const KEY_COUNT: usize = 117;
+
+key_table! {
+    0x0001, "dt", Num, (dt);
+    0x0002, "motor_start", Num, (motor_start);
+    0x0003, "auto_enable", Flag, (auto_enable);
+    0x0004, "law", LawK, (law);
+    0x0005, "force_feedforward", Flag, (force_feedforward);
+    0x0006, "fault_limit", Count, (fault_limit);
+    0x0100, "model.carrier_mass", Num, (model.carrier_mass);
+    0x0101, "model.carrier_inertia", Num, (model.carrier_inertia);
+    0x0102, "model.mount_radius", Num, (model.mount_radius);
+    0x0103, "model.mount_angle_left", Num, (model.mount_angle_left);
+    0x0104, "model.mount_angle_right", Num, (model.mount_angle_right);
+    0x0110, "model.links[0].mass", Num, (model.links[0].mass);
+    0x0111, "model.links[0].inertia", Num, (model.links[0].inertia);
+    0x0112, "model.links[0].length", Num, (model.links[0].length);
+    0x0113, "model.links[0].com", Num, (model.links[0].com);
+    0x0120, "model.links[1].mass", Num, (model.links[1].mass);
+    0x0121, "model.links[1].inertia", Num, (model.links[1].inertia);
+    0x0122, "model.links[1].length", Num, (model.links[1].length);
+    0x0123, "model.links[1].com", Num, (model.links[1].com);
+    0x0130, "model.links[2].mass", Num, (model.links[2].mass);
+    0x0131, "model.links[2].inertia", Num, (model.links[2].inertia);
+    0x0132, "model.links[2].length", Num, (model.links[2].length);
+    0x0133, "model.links[2].com", Num, (model.links[2].com);
+    0x0140, "model.links[3].mass", Num, (model.links[3].mass);
+    0x0141, "model.links[3].inertia", Num, (model.links[3].inertia);
+    0x0142, "model.links[3].length", Num, (model.links[3].length);
+    0x0143, "model.links[3].com", Num, (model.links[3].com);
+    0x0150, "model.links[4].mass", Num, (model.links[4].mass);
+    0x0151, "model.links[4].inertia", Num, (model.links[4].inertia);
+    0x0152, "model.links[4].length", Num, (model.links[4].length);
+    0x0153, "model.links[4].com", Num, (model.links[4].com);
+    0x0160, "model.links[5].mass", Num, (model.links[5].mass);
+    0x0161, "model.links[5].inertia", Num, (model.links[5].inertia);
+    0x0162, "model.links[5].length", Num, (model.links[5].length);
+    0x0163, "model.links[5].com", Num, (model.links[5].com);
+    0x0170, "model.target_mass", Num, (model.target_mass);
+    0x0171, "model.target_inertia", Num, (model.target_inertia);
+    0x0172, "model.grip_left", Num, (model.grip_left);
+    0x0173, "model.grip_right", Num, (model.grip_right);
+    0x0174, "model.plug_length", Num, (model.plug_length);
+    0x0200, "mission.profile", ProfileK, (mission.profile);
+    0x0201, "mission.blend", Num, (mission.blend);
+    0x0202, "mission.mouth", Num, (mission.mouth);
+    0x0203, "mission.stiffness", Num, (mission.stiffness);
+    0x0300, "impedance.mass[0]", Num, (impedance.mass[0]);
+    0x0301, "impedance.mass[1]", Num, (impedance.mass[1]);
+    0x0302, "impedance.mass[2]", Num, (impedance.mass[2]);
+    0x0303, "impedance.mass[3]", Num, (impedance.mass[3]);
+    0x0310, "impedance.damping[0]", Num, (impedance.damping[0]);
+    0x0311, "impedance.damping[1]", Num, (impedance.damping[1]);
+    0x0312, "impedance.damping[2]", Num, (impedance.damping[2]);
+    0x0313, "impedance.damping[3]", Num, (impedance.damping[3]);
+    0x0320, "impedance.stiffness[0]", Num, (impedance.stiffness[0]);
+    0x0321, "impedance.stiffness[1]", Num, (impedance.stiffness[1]);
+    0x0322, "impedance.stiffness[2]", Num, (impedance.stiffness[2]);
+    0x0323, "impedance.stiffness[3]", Num, (impedance.stiffness[3]);
+    0x0400, "funnel.mu0", Num, (funnel.mu0);
+    0x0401, "funnel.mu_inf", Num, (funnel.mu_inf);
+    0x0402, "funnel.alpha", Num, (funnel.alpha);
+    0x0403, "funnel.edge", Num, (funnel.edge);
+    0x0404, "funnel.initial_policy", PolicyK, (funnel.initial_policy);
+    0x0405, "funnel.widen_factor", Num, (funnel.widen_factor);
+    0x0410, "funnel.kappa_lo[0]", Num, (funnel.kappa_lo[0]);
+    0x0411, "funnel.kappa_lo[1]", Num, (funnel.kappa_lo[1]);
+    0x0412, "funnel.kappa_lo[2]", Num, (funnel.kappa_lo[2]);
+    0x0413, "funnel.kappa_lo[3]", Num, (funnel.kappa_lo[3]);
+    0x0420, "funnel.kappa_hi[0]", Num, (funnel.kappa_hi[0]);
+    0x0421, "funnel.kappa_hi[1]", Num, (funnel.kappa_hi[1]);
+    0x0422, "funnel.kappa_hi[2]", Num, (funnel.kappa_hi[2]);
+    0x0423, "funnel.kappa_hi[3]", Num, (funnel.kappa_hi[3]);
+    0x0500, "ppc.k[0]", Num, (ppc.k[0]);
+    0x0501, "ppc.k[1]", Num, (ppc.k[1]);
+    0x0502, "ppc.k[2]", Num, (ppc.k[2]);
+    0x0503, "ppc.k[3]", Num, (ppc.k[3]);
+    0x0510, "ppc.slope[0]", Num, (ppc.slope[0]);
+    0x0511, "ppc.slope[1]", Num, (ppc.slope[1]);
+    0x0512, "ppc.slope[2]", Num, (ppc.slope[2]);
+    0x0513, "ppc.slope[3]", Num, (ppc.slope[3]);
+    0x0600, "rbf.enabled", Flag, (rbf.enabled);
+    0x0601, "rbf.width", Num, (rbf.width);
+    0x0610, "rbf.centres[0]", Num, (rbf.centres[0]);
+    0x0611, "rbf.centres[1]", Num, (rbf.centres[1]);
+    0x0612, "rbf.centres[2]", Num, (rbf.centres[2]);
+    0x0613, "rbf.centres[3]", Num, (rbf.centres[3]);
+    0x0614, "rbf.centres[4]", Num, (rbf.centres[4]);
+    0x0615, "rbf.centres[5]", Num, (rbf.centres[5]);
+    0x0616, "rbf.centres[6]", Num, (rbf.centres[6]);
+    0x0617, "rbf.centres[7]", Num, (rbf.centres[7]);
+    0x0618, "rbf.centres[8]", Num, (rbf.centres[8]);
+    0x0620, "rbf.rate[0]", Num, (rbf.rate[0]);
+    0x0621, "rbf.rate[1]", Num, (rbf.rate[1]);
+    0x0622, "rbf.rate[2]", Num, (rbf.rate[2]);
+    0x0623, "rbf.rate[3]", Num, (rbf.rate[3]);
+    0x0630, "rbf.leak[0]", Num, (rbf.leak[0]);
+    0x0631, "rbf.leak[1]", Num, (rbf.leak[1]);
+    0x0632, "rbf.leak[2]", Num, (rbf.leak[2]);
+    0x0633, "rbf.leak[3]", Num, (rbf.leak[3]);
+    0x0700, "pd.kp[0]", Num, (pd.kp[0]);
+    0x0701, "pd.kp[1]", Num, (pd.kp[1]);
+    0x0702, "pd.kp[2]", Num, (pd.kp[2]);
+    0x0703, "pd.kp[3]", Num, (pd.kp[3]);
+    0x0710, "pd.kd[0]", Num, (pd.kd[0]);
+    0x0711, "pd.kd[1]", Num, (pd.kd[1]);
+    0x0712, "pd.kd[2]", Num, (pd.kd[2]);
+    0x0713, "pd.kd[3]", Num, (pd.kd[3]);
+    0x0800, "torque_limit[0]", Lim, (torque_limit[0]);
+    0x0801, "torque_limit[1]", Lim, (torque_limit[1]);
+    0x0802, "torque_limit[2]", Lim, (torque_limit[2]);
+    0x0803, "torque_limit[3]", Lim, (torque_limit[3]);
+    0x0804, "torque_limit[4]", Lim, (torque_limit[4]);
+    0x0805, "torque_limit[5]", Lim, (torque_limit[5]);
+    0x0806, "torque_limit[6]", Lim, (torque_limit[6]);
+    0x0900, "input_limits.position", Num, (input_limits.position);
+    0x0901, "input_limits.angle", Num, (input_limits.angle);
+    0x0902, "input_limits.speed", Num, (input_limits.speed);
+    0x0903, "input_limits.rate", Num, (input_limits.rate);
+    0x0904, "input_limits.force", Num, (input_limits.force);
+}
+
+/// The `i`-th key of the table.
+pub fn key_at(i: usize) -> Option<u16> {
+    KEYS.get(i).copied()
+}
+
+/// Position of `key` in [`KEYS`].
+pub fn index_of(key: u16) -> Option<usize> {
+    KEYS.iter().position(|k| *k == key)
+}
+
+/// The field name of `key` (e.g. `"funnel.mu0"`).
+pub fn name(key: u16) -> Option<&'static str> {
+    index_of(key).and_then(|i| NAMES.get(i).copied())
+}
+
+/// How `key` is carried.
+pub fn kind(key: u16) -> Option<KeyKind> {
+    index_of(key).and_then(|i| KINDS.get(i).copied())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    extern crate std;
+    use std::format;
+    use std::string::String;
+
+    use super::*;
+
+    /// A configuration with every scalar different from the paper's.
+    fn modified() -> Config<f64> {
+        let mut c = Config::<f64>::paper();
+        for (i, key) in KEYS.iter().enumerate() {
+            let v = get(&c, *key).unwrap();
+            let new = match kind(*key).unwrap() {
+                KeyKind::Real => v * 1.25 + 0.5 + i as f64 * 1e-3,
+                KeyKind::Limit => 100.0 + i as f64,
+                KeyKind::Bool | KeyKind::Law | KeyKind::Profile | KeyKind::Policy => 1.0 - v,
+                KeyKind::Count => v + 7.0,
+            };
+            set(&mut c, *key, new).unwrap();
+            assert_ne!(get(&c, *key).unwrap(), v, "{}", NAMES[i]);
+        }
+        c
+    }
+
+    #[test]
+    fn keys_are_unique_and_iterable() {
+        for (i, k) in KEYS.iter().enumerate() {
+            assert_eq!(index_of(*k), Some(i), "duplicate key {k:#06x}");
+            assert_eq!(key_at(i), Some(*k));
+        }
+        assert_eq!(key_at(KEY_COUNT), None);
+        assert_eq!(get(&Config::<f64>::paper(), 0xFFFF), None);
+    }
+
+    #[test]
+    fn set_of_get_roundtrips_on_the_default_config() {
+        for cfg in [Config::<f64>::paper()] {
+            for key in KEYS {
+                let mut c = cfg;
+                set(&mut c, key, get(&cfg, key).unwrap()).unwrap();
+                assert_eq!(c, cfg, "key {key:#06x}");
+            }
+        }
+        let cfg = Config::<f32>::paper();
+        for key in KEYS {
+            let mut c = cfg;
+            set(&mut c, key, get(&cfg, key).unwrap()).unwrap();
+            assert_eq!(c, cfg, "f32 key {key:#06x}");
+        }
+    }
+
+    #[test]
+    fn every_key_of_a_modified_config_reproduces_it() {
+        let m = modified();
+        let mut c = Config::<f64>::paper();
+        assert_ne!(c, m);
+        for key in KEYS {
+            set(&mut c, key, get(&m, key).unwrap()).unwrap();
+        }
+        assert_eq!(c, m);
+        // Bit for bit, including the infinities of the default torque limits.
+        let mut d = m;
+        for key in KEYS {
+            set(&mut d, key, get(&Config::<f64>::paper(), key).unwrap()).unwrap();
+        }
+        assert_eq!(d, Config::<f64>::paper());
+    }
+
+    #[test]
+    fn refusals_name_the_reason_and_leave_the_config_alone() {
+        let cfg = Config::<f64>::paper();
+        let mut c = cfg;
+        assert_eq!(set(&mut c, 0xBEEF, 1.0), Err(KeyError::UnknownKey));
+        assert_eq!(set(&mut c, 0x0400, f64::NAN), Err(KeyError::NonFinite));
+        assert_eq!(set(&mut c, 0x0400, f64::INFINITY), Err(KeyError::NonFinite));
+        assert_eq!(set(&mut c, 0x0800, f64::NAN), Err(KeyError::NonFinite));
+        assert_eq!(
+            set(&mut c, 0x0800, f64::NEG_INFINITY),
+            Err(KeyError::NonFinite)
+        );
+        assert_eq!(set(&mut c, 0x0003, 0.5), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0003, 2.0), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0004, -1.0), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0200, 2.0), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0006, 1.5), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0006, 4294967296.0), Err(KeyError::OutOfRange));
+        assert_eq!(set(&mut c, 0x0006, f64::NAN), Err(KeyError::NonFinite));
+        assert_eq!(c, cfg);
+        set(&mut c, 0x0800, f64::INFINITY).unwrap();
+        set(&mut c, 0x0006, 4294967295.0).unwrap();
+        assert_eq!(c.fault_limit, u32::MAX);
+    }
+
+    /// The table as published in docs/PROTOCOL.md.
+    pub fn markdown() -> String {
+        let cfg = Config::<f64>::paper();
+        let mut s =
+            String::from("| key | field | carried as | default |\n| --- | --- | --- | --- |\n");
+        for (i, key) in KEYS.iter().enumerate() {
+            s += &format!(
+                "| `0x{key:04X}` | `{}` | {} | {} |\n",
+                NAMES[i],
+                KINDS[i].name(),
+                get(&cfg, *key).unwrap()
+            );
+        }
+        s
+    }
+
+    #[test]
+    fn protocol_md_carries_the_current_table() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/PROTOCOL.md");
+        let doc = std::fs::read_to_string(path).unwrap();
+        let begin = "<!-- config-keys:begin -->\n";
+        let end = "<!-- config-keys:end -->";
+        let table = markdown();
+        let found = doc
+            .split_once(begin)
+            .and_then(|(_, rest)| rest.split_once(end))
+            .map(|(t, _)| t);
+        if found != Some(table.as_str()) {
+            let out = std::env::temp_dir().join("config-keys.md");
+            let _ = std::fs::write(&out, &table);
+            panic!(
+                "docs/PROTOCOL.md config key table is stale; the current one is in {}",
+                out.display()
+            );
+        }
+    }
+}
