@@ -56,7 +56,7 @@ pub enum Mode {
 pub enum Command {
     /// Enable at the next step at or after `motor_start`.
     Enable,
-    /// Motors off (Standby); the funnel clock restarts at the next enable.
+    /// Motors off (Standby) until the next Enable; the funnel clock restarts then.
     Disable,
     /// Back to the initial state: Standby, weights and filters zeroed, latched faults cleared.
     Reset,
@@ -170,6 +170,8 @@ pub enum ReconfigureError {
 #[derive(Clone, Copy, Debug)]
 struct State<T: Real> {
     mode: Mode,
+    /// Auto-enable at `motor_start` still pending (once after construction or Reset).
+    auto_armed: bool,
     enable_requested: bool,
     enabled_at: T,
     mu0: T,
@@ -187,6 +189,7 @@ impl<T: Real> State<T> {
     fn new(cfg: &Config<T>) -> Self {
         Self {
             mode: Mode::Standby,
+            auto_armed: cfg.auto_enable,
             enable_requested: false,
             enabled_at: T::zero(),
             mu0: cfg.funnel.mu0,
@@ -288,6 +291,7 @@ impl<T: Real> Controller<T> {
                     self.set_mode(Mode::Standby);
                 }
                 self.st.enable_requested = false;
+                self.st.auto_armed = false;
                 self.st.admittance = Admittance::rest();
             }
             Command::Reset => {
@@ -409,7 +413,7 @@ impl<T: Real> Controller<T> {
 
         let mut faults = Faults::NONE;
         if self.st.mode == Mode::Standby
-            && (cfg.auto_enable || self.st.enable_requested)
+            && (self.st.auto_armed || self.st.enable_requested)
             && s.t >= cfg.motor_start
         {
             let (mu0, widened) = initial_mu0(&cfg.funnel, &e);
@@ -419,6 +423,7 @@ impl<T: Real> Controller<T> {
             self.st.mu0 = mu0;
             self.st.enabled_at = s.t;
             self.st.enable_requested = false;
+            self.st.auto_armed = false;
             self.set_mode(Mode::Active);
         }
         let active = self.st.mode == Mode::Active;
@@ -440,13 +445,11 @@ impl<T: Real> Controller<T> {
         let sv: [T; 4] = core::array::from_fn(|i| tr[i].s);
 
         let mut y = [z; INPUTS];
-        for i in 0..4 {
-            y[i] = e[i];
-            y[4 + i] = e_d[i];
-            y[8 + i] = reference.x[i];
-            y[12 + i] = reference.xd[i];
-            y[16 + i] = reference.xdd[i];
-        }
+        y[..4].copy_from_slice(&e);
+        y[4..8].copy_from_slice(&e_d);
+        y[8..12].copy_from_slice(&reference.x);
+        y[12..16].copy_from_slice(&reference.xd);
+        y[16..].copy_from_slice(&reference.xdd);
         let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
         let phi = rbf::activations(&cfg.rbf, &y);
         let rho = if use_rbf {
