@@ -3,6 +3,7 @@
 pub mod closed_loop;
 pub mod commands;
 pub mod plant;
+pub mod plots;
 pub mod scenario;
 pub mod summary;
 pub mod trace;
