@@ -17,7 +17,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut pd = ppc.clone();
     pd.controller.law = controller::LawKind::Pd;
     let run = |sc: &Scenario| -> Result<_, Box<dyn Error>> {
-        let mut ep = InProcess(controller::Controller::new(sc.controller).map_err(|e| e.to_string())?);
+        let mut ep =
+            InProcess(controller::Controller::new(sc.controller).map_err(|e| e.to_string())?);
         Ok(fly(sc, &mut ep, |_, _| {})?)
     };
     let (a, b) = (run(&ppc)?, run(&pd)?);

@@ -107,22 +107,20 @@ pub fn write_figures(
     let paths: Vec<PathBuf> = FILES.iter().map(|f| dir.join(f)).collect();
     render(
         &paths[0],
-        "Fig. 2  Task space: carrier attitude and plug pose vs planned trajectory Xd",
+        "Fig. 2  Task space: carrier attitude and plug pose vs planned trajectory Xd (angles in deg)",
         |a| fig2(a, &runs),
     )?;
     render(
         &paths[1],
-        "Fig. 3  Joint angles of the left (th1-th3) and right (th4-th6) arms",
+        "Fig. 3  Joint angles of the left (θ1-θ3) and right (θ4-θ6) arms",
         |a| fig3(a, &runs),
     )?;
-    render(
-        &paths[2],
-        "Fig. 4  Contact force and joint torques",
-        |a| fig4(a, &runs),
-    )?;
+    render(&paths[2], "Fig. 4  Contact force and joint torques", |a| {
+        fig4(a, &runs)
+    })?;
     render(
         &paths[3],
-        "Fig. 5  Tracking errors e = X - Xc inside the prescribed funnel (motors enabled)",
+        "Fig. 5  Tracking errors |e| = |X - Xc| (log scale) against the prescribed funnel, motors enabled",
         |a| fig5(a, &runs, kappa),
     )?;
     Ok(paths)
@@ -229,11 +227,14 @@ fn error_scale(i: usize) -> (f64, &'static str) {
 }
 
 const TASK_NAMES: [&str; 4] = [
-    "carrier attitude th0",
+    "carrier attitude θ0",
     "plug position xBt",
     "plug position yBt",
-    "plug attitude thBt",
+    "plug attitude θBt",
 ];
+const TASK_SYMBOLS: [&str; 4] = ["θ0", "xBt", "yBt", "θBt"];
+/// Settling time after enable from which the magnified error panels fit their y range.
+const SETTLE: f64 = 2.0;
 const TASK_UNITS: [&str; 4] = ["deg", "m", "m", "deg"];
 
 // ---------------------------------------------------------------------------------------
@@ -290,7 +291,10 @@ struct Panel {
     x: (f64, f64),
     scale: Scale,
     lines: Vec<Line>,
-    legend: SeriesLabelPosition,
+    /// Legend corner; `None`: the emptiest corner.
+    legend: Option<SeriesLabelPosition>,
+    /// Fit the y range to `t >= fit_from` only (the rest is clamped, and the title says so).
+    fit_from: Option<f64>,
 }
 
 impl Panel {
@@ -301,15 +305,16 @@ impl Panel {
             x,
             scale: Scale::Linear,
             lines: Vec::new(),
-            legend: SeriesLabelPosition::UpperRight,
+            legend: None,
+            fit_from: None,
         }
     }
     fn scale(mut self, s: Scale) -> Self {
         self.scale = s;
         self
     }
-    fn legend(mut self, p: SeriesLabelPosition) -> Self {
-        self.legend = p;
+    fn fit_from(mut self, t: f64) -> Self {
+        self.fit_from = Some(t);
         self
     }
     fn line(mut self, l: Line) -> Self {
@@ -319,8 +324,8 @@ impl Panel {
 }
 
 /// Finite values of the lines within the panel's time span.
-fn values(p: &Panel) -> Vec<f64> {
-    let (t0, t1) = p.x;
+fn values(p: &Panel, t0: f64) -> Vec<f64> {
+    let t1 = p.x.1;
     p.lines
         .iter()
         .flat_map(|l| l.finite())
@@ -341,36 +346,135 @@ fn pad(lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
-/// The y range of a panel and, when clipped, the true extremes.
-fn y_range(p: &Panel) -> ((f64, f64), Option<(f64, f64)>) {
-    let mut v = values(p);
-    if v.is_empty() {
-        return (if p.scale == Scale::Log { (1e-3, 1.0) } else { (-1.0, 1.0) }, None);
-    }
-    v.sort_by(f64::total_cmp);
-    let (min, max) = (v[0], v[v.len() - 1]);
+/// The y range of a panel and, when values lie outside it (drawn clamped to its edge), a
+/// note for the title.
+fn y_range(p: &Panel) -> ((f64, f64), Option<String>) {
+    let sorted = |t0: f64| {
+        let mut v = values(p, t0);
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let all = sorted(p.x.0);
+    let fit = match p.fit_from {
+        Some(t) if t > p.x.0 => sorted(t),
+        _ => all.clone(),
+    };
+    let (Some(&min), Some(&max)) = (all.first(), all.last()) else {
+        return (
+            if p.scale == Scale::Log {
+                (1e-3, 1.0)
+            } else {
+                (-1.0, 1.0)
+            },
+            None,
+        );
+    };
+    let (fmin, fmax) = match (fit.first(), fit.last()) {
+        (Some(&a), Some(&b)) => (a, b),
+        _ => (min, max),
+    };
+    let clip_note = |r: (f64, f64)| {
+        let what = match p.fit_from {
+            Some(t) if t > p.x.0 => format!("y fitted to t >= {} s", short(t)),
+            _ => "clipped".to_string(),
+        };
+        (min < r.0 || max > r.1).then(|| format!("{what}; data {} .. {}", short(min), short(max)))
+    };
     match p.scale {
-        Scale::Linear => (pad(min, max), None),
+        Scale::Linear => {
+            let r = pad(fmin, fmax);
+            (r, clip_note(r))
+        }
         Scale::Log => {
-            // Keep at most seven decades below the top, so a stray tiny value does not
-            // squash the plot.
-            let lo = min.max(max * 1e-7);
-            ((lo / 2.0, max * 2.0), None)
+            // At most eight decades below the top: smaller values (numerically zero) are
+            // drawn on the floor.
+            let top = max * 2.0;
+            let floor = 10_f64.powf((max * 1e-8).log10().floor());
+            if min / 2.0 >= floor {
+                ((min / 2.0, top), None)
+            } else {
+                let note = format!("floor {}", tick(floor));
+                ((floor, top), Some(note))
+            }
         }
         Scale::Clipped => {
-            let k = ((v.len() as f64) * CLIP_TAIL) as usize;
-            let (lo, hi) = (v[k], v[v.len() - 1 - k]);
+            let k = ((fit.len() as f64) * CLIP_TAIL) as usize;
+            let (lo, hi) = (
+                fit[k.min(fit.len() - 1)],
+                fit[fit.len() - 1 - k.min(fit.len() - 1)],
+            );
             let r = pad(lo, hi);
             // Widen the percentile span generously; clip only what lies far beyond it.
             let span = r.1 - r.0;
             let r = (r.0 - 0.5 * span, r.1 + 0.5 * span);
             let r = (r.0.max(min - 0.06 * span), r.1.min(max + 0.06 * span));
-            if min < r.0 || max > r.1 {
-                (r, Some((min, max)))
-            } else {
-                (pad(min, max), None)
+            match clip_note(r) {
+                Some(n) => (r, Some(n)),
+                None => (pad(min, max), None),
             }
         }
+    }
+}
+
+/// The legend corner holding the fewest points.
+fn emptiest_corner(
+    p: &Panel,
+    y: (f64, f64),
+    log: bool,
+    plot_px: (u32, u32),
+) -> SeriesLabelPosition {
+    let labels: Vec<&str> = p.lines.iter().map(|l| l.label.as_str()).collect();
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    let (w, h) = (f64::from(plot_px.0.max(1)), f64::from(plot_px.1.max(1)));
+    let bw = ((chars * 8.5 + 50.0) / w).min(0.9);
+    let bh = ((labels.len() as f64 * 20.0 + 20.0) / h).min(0.9);
+    let norm_y = |v: f64| {
+        if log {
+            (v.max(y.0).ln() - y.0.ln()) / (y.1.ln() - y.0.ln())
+        } else {
+            (v - y.0) / (y.1 - y.0)
+        }
+    };
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let mut counts = [0_usize; 4];
+    for l in &p.lines {
+        for (t, v) in decimate(&l.pts) {
+            if !(t.is_finite() && v.is_finite()) || (log && v <= 0.0) {
+                continue;
+            }
+            let u = (t - p.x.0) / (p.x.1 - p.x.0);
+            let n = norm_y(v.clamp(y.0, y.1));
+            for (k, (_, right, upper)) in corners.iter().enumerate() {
+                let in_x = if *right { u >= 1.0 - bw } else { u <= bw };
+                let in_y = if *upper { n >= 1.0 - bh } else { n <= bh };
+                counts[k] += usize::from(in_x && in_y);
+            }
+        }
+    }
+    let best = (0..4).min_by_key(|k| counts[*k]).unwrap_or(0);
+    corners[best].0.clone()
+}
+
+/// Three significant digits, for titles and legends.
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() {
+        format!("{v}")
+    } else if !(1e-2..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 10.0 {
+        format!("{v:.1}")
+    } else if a >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3}")
     }
 }
 
@@ -456,11 +560,14 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Draws one panel into `area`.
 fn draw_panel(area: &Area, p: &Panel) -> Result<(), PlotError> {
-    let (y, clipped) = y_range(p);
-    let title = match clipped {
-        Some((lo, hi)) => format!("{} [clipped; data {} .. {}]", p.title, tick(lo), tick(hi)),
-        None => p.title.clone(),
+    let (y, note) = y_range(p);
+    // A log panel's note (its floor) goes to the axis title, to keep the caption short.
+    let (title, y_desc) = match note {
+        Some(n) if p.scale == Scale::Log => (p.title.clone(), format!("{}; {n}", p.y_desc)),
+        Some(n) => (format!("{}  [{n}]", p.title), p.y_desc.clone()),
+        None => (p.title.clone(), p.y_desc.clone()),
     };
+    let y_labels = (area.dim_in_pixel().1 / 45).clamp(3, 8) as usize;
     let mut b = ChartBuilder::on(area);
     b.caption(title, font(17))
         .margin(6)
@@ -472,17 +579,21 @@ fn draw_panel(area: &Area, p: &Panel) -> Result<(), PlotError> {
         let mut chart = b
             .build_cartesian_2d(x0..x1, (y.0..y.1).log_scale())
             .map_err(draw_err)?;
-        finish(&mut chart, p, y, true)
+        finish(&mut chart, p, (y, y_labels, &y_desc), true)
     } else {
         let mut chart = b.build_cartesian_2d(x0..x1, y.0..y.1).map_err(draw_err)?;
-        finish(&mut chart, p, y, false)
+        finish(&mut chart, p, (y, y_labels, &y_desc), false)
     }
 }
 
 fn finish<'a, Y>(
-    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    chart: &mut ChartContext<
+        'a,
+        BitMapBackend<'a>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, Y>,
+    >,
     p: &Panel,
-    y: (f64, f64),
+    (y, y_labels, y_desc): ((f64, f64), usize, &str),
     log: bool,
 ) -> Result<(), PlotError>
 where
@@ -492,9 +603,9 @@ where
     chart
         .configure_mesh()
         .x_desc("t (s)")
-        .y_desc(p.y_desc.as_str())
+        .y_desc(y_desc)
         .x_labels(10)
-        .y_labels(7)
+        .y_labels(y_labels)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
         .label_style(font(14))
@@ -536,9 +647,14 @@ where
         }
     }
     if labelled {
+        let px = chart.plotting_area().dim_in_pixel();
+        let corner = p
+            .legend
+            .clone()
+            .unwrap_or_else(|| emptiest_corner(p, y, log, px));
         chart
             .configure_series_labels()
-            .position(p.legend.clone())
+            .position(corner)
             .margin(8)
             .legend_area_size(32)
             .background_style(WHITE.mix(0.85))
@@ -624,31 +740,47 @@ fn grid<'a>(area: &Area<'a>, weights: &[u32], cols: usize) -> Vec<Vec<Area<'a>>>
 
 fn fig2(area: &Area, runs: &Runs) -> Result<(), PlotError> {
     let x = (0.0, runs.t_end);
+    let settled = enable_time(runs.primary.rows).unwrap_or(0.0) + SETTLE;
     // Two blocks of (trajectory, error) rows.
     let cells = grid(area, &[5, 3, 5, 3], 2);
     for i in 0..4 {
         let (block, col) = (i / 2, i % 2);
         let s = task_scale(i);
         let mut main = Panel::new(
-            format!("({}) {} vs Xd{}", (b'a' + i as u8) as char, TASK_NAMES[i], i + 1),
-            format!("X{} ({})", i + 1, TASK_UNITS[i]),
+            format!(
+                "({}) {} vs Xd{}",
+                (b'a' + i as u8) as char,
+                TASK_NAMES[i],
+                i + 1
+            ),
+            format!("{} ({})", TASK_SYMBOLS[i], TASK_UNITS[i]),
             x,
-        )
-        .legend(SeriesLabelPosition::LowerRight);
+        );
         let (es, eu) = error_scale(i);
         let mut err = Panel::new(
-            format!("error X{0} - Xd{0} (magnified)", i + 1),
-            format!("({eu})"),
+            format!("magnified error X{0} - Xd{0}", i + 1),
+            format!("err ({eu})"),
             x,
         )
-        .scale(Scale::Clipped);
+        .fit_from(settled);
         for (role, run) in runs.each() {
             main = main.line(Line::run(role, run.label, column(run.rows, |r| r.x[i] * s)));
-            err = err.line(Line::run(
-                role,
-                run.label,
-                column(run.rows, |r| (r.x[i] - r.xd[i]) * es),
-            ));
+            let e = column(run.rows, |r| (r.x[i] - r.xd[i]) * es);
+            let peak = e
+                .iter()
+                .filter(|(t, v)| *t >= settled && v.is_finite())
+                .map(|(_, v)| v.abs())
+                .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+            let label = match peak {
+                Some(p) => format!(
+                    "{} (max |err| after {} s: {} {eu})",
+                    run.label,
+                    short(settled),
+                    short(p)
+                ),
+                None => run.label.to_string(),
+            };
+            err = err.line(Line::run(role, label, e));
         }
         main = main.line(Line::new(
             format!("Xd{} (planned)", i + 1),
@@ -668,8 +800,8 @@ fn fig3(area: &Area, runs: &Runs) -> Result<(), PlotError> {
     for j in 0..6 {
         let arm = if j < 3 { "left" } else { "right" };
         let mut p = Panel::new(
-            format!("th{} ({arm} arm, joint {})", j + 1, j % 3 + 1),
-            format!("th{} (deg)", j + 1),
+            format!("θ{} ({arm} arm, joint {})", j + 1, j % 3 + 1),
+            format!("θ{} (deg)", j + 1),
             x,
         );
         for (role, run) in runs.each() {
@@ -687,9 +819,8 @@ fn fig3(area: &Area, runs: &Runs) -> Result<(), PlotError> {
 fn fig4(area: &Area, runs: &Runs) -> Result<(), PlotError> {
     let x = (0.0, runs.t_end);
     let cells = grid(area, &[1, 1], 2);
-    let mut force = Panel::new("(a) contact force Fe vs desired Fd", "F (N)", x)
-        .scale(Scale::Clipped)
-        .legend(SeriesLabelPosition::LowerRight);
+    let mut force =
+        Panel::new("(a) contact force Fe vs desired Fd", "F (N)", x).scale(Scale::Clipped);
     for (role, run) in runs.each() {
         force = force.line(Line::run(
             role,
@@ -705,11 +836,11 @@ fn fig4(area: &Area, runs: &Runs) -> Result<(), PlotError> {
     ));
     draw_panel(&cells[0][0], &force)?;
 
-    let mut carrier = Panel::new("(b) carrier torque tau0", "tau0 (N m)", x).scale(Scale::Clipped);
+    let mut carrier = Panel::new("(b) carrier torque τ0", "τ0 (N m)", x).scale(Scale::Clipped);
     for (role, run) in runs.each() {
         carrier = carrier.line(Line::run(
             role,
-            format!("tau0 {}", run.label),
+            format!("τ0 {}", run.label),
             column(run.rows, |r| r.tau[0]),
         ));
     }
@@ -719,16 +850,12 @@ fn fig4(area: &Area, runs: &Runs) -> Result<(), PlotError> {
         .into_iter()
         .enumerate()
     {
-        let mut p = Panel::new(
-            format!("{name} tau{}-tau{}", first, first + 2),
-            "tau (N m)",
-            x,
-        )
-        .scale(Scale::Clipped);
+        let mut p = Panel::new(format!("{name} τ{}-τ{}", first, first + 2), "τ (N m)", x)
+            .scale(Scale::Clipped);
         for (role, run) in runs.each() {
             for j in 0..3 {
                 let mut l = Line::new(
-                    format!("tau{} {}", first + j, run.label),
+                    format!("τ{} {}", first + j, run.label),
                     role.joint_color(j),
                     role.dash(),
                     column(run.rows, |r| r.tau[first + j]),
@@ -758,7 +885,7 @@ fn fig5(area: &Area, runs: &Runs, kappa: ([f64; 4], [f64; 4])) -> Result<(), Plo
         for i in 0..4 {
             let (es, eu) = error_scale(i);
             let mut p = Panel::new(
-                format!("({tag}) {}: |e{}| ({})", run.label, i + 1, TASK_NAMES[i]),
+                format!("({tag}) {}: |e{}|, {}", run.label, i + 1, TASK_SYMBOLS[i]),
                 format!("|e{}| ({eu}, log)", i + 1),
                 x,
             )
@@ -772,20 +899,20 @@ fn fig5(area: &Area, runs: &Runs, kappa: ([f64; 4], [f64; 4])) -> Result<(), Plo
             let bound = |kap: f64| column(&rows, move |r| kap * r.mu * es);
             if symmetric {
                 p = p.line(Line::new(
-                    format!("funnel {} mu(t)", tick(hi[i])),
+                    format!("funnel ±κμ(t), κ = {}", short(hi[i])),
                     REFERENCE,
                     Dash::Dashed,
                     bound(hi[i]),
                 ));
             } else {
                 p = p.line(Line::new(
-                    format!("upper {} mu(t)", tick(hi[i])),
+                    format!("upper κ̄μ(t), κ̄ = {}", short(hi[i])),
                     REFERENCE,
                     Dash::Dashed,
                     bound(hi[i]),
                 ));
                 p = p.line(Line::new(
-                    format!("lower {} mu(t)", tick(lo[i])),
+                    format!("lower κ̲μ(t), κ̲ = {}", short(lo[i])),
                     RGBColor(110, 110, 110),
                     Dash::Dashed,
                     bound(lo[i]),
@@ -821,7 +948,12 @@ mod tests {
                     x: [0.01 * s, 0.5 + 0.01 * s, 0.2, 0.02 * s],
                     xd: [0.01 * s + 1e-5, 0.5 + 0.01 * s + 1e-4, 0.2, 0.02 * s],
                     xc: [0.0; 4],
-                    e: [1e-3 * s * mu, 1e-4 * s, 2e-4, if k == 7 { f64::NAN } else { 1e-5 }],
+                    e: [
+                        1e-3 * s * mu,
+                        1e-4 * s,
+                        2e-4,
+                        if k == 7 { f64::NAN } else { 1e-5 },
+                    ],
                     s: [0.0; 4],
                     mu,
                     fe: 5.0 * s,
@@ -843,7 +975,10 @@ mod tests {
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos())
             .unwrap_or(0);
-        std::env::temp_dir().join(format!("sim-host-plots-{tag}-{}-{nanos}", std::process::id()))
+        std::env::temp_dir().join(format!(
+            "sim-host-plots-{tag}-{}-{nanos}",
+            std::process::id()
+        ))
     }
 
     /// Decodes an RGB PNG written by `write_png`, checking the signature and IHDR first.
@@ -940,6 +1075,6 @@ mod tests {
             .line(Line::new("a", PRIMARY, Dash::Solid, pts));
         let ((lo, hi), clipped) = y_range(&p);
         assert!(hi < 10.0 && lo > -10.0, "{lo} {hi}");
-        assert_eq!(clipped.map(|c| c.1), Some(900.0));
+        assert!(clipped.unwrap().contains("900"));
     }
 }
