@@ -22,6 +22,8 @@ pub mod impedance;
 pub mod law;
 pub mod mission;
 pub mod model;
+#[cfg(feature = "hil")]
+pub mod node;
 pub mod rbf;
 pub mod real;
 

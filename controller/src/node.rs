@@ -1,0 +1,588 @@
+//! The controller node: the [`Controller`] behind the HIL link protocol (`hil-protocol`),
+//! the same logic for the std `controller-node` binary and for the flight firmware.
+//!
+//! `no_std`, no allocation, fixed-size buffers, no panics. The node owns the controller,
+//! one [`Decoder`] (host to controller) and one [`Encoder`] (controller to host), the
+//! pending configuration, the sensor watchdog, telemetry decimation and heartbeats.
+//!
+//! Driving it: feed received bytes with [`Node::on_bytes`] (from a read loop, or byte by
+//! byte from a UART interrupt) and call [`Node::tick`] periodically (it runs the
+//! watchdog and the heartbeats; `on_bytes` calls it too). Both take `now`, the caller's
+//! monotonic clock in microseconds ([`Clock`]), and hand every outgoing frame, already
+//! COBS-encoded, to `out` (write it to the link, or push it into a transmit queue). Each
+//! outgoing frame is preceded by one `0x00` (a "flush" delimiter, see PROTOCOL.md §2), so
+//! a receiver whose previous frame lost its delimiter loses only that frame.
+//!
+//! Behaviour (PROTOCOL.md §15): Hello answers HelloAck (or Nack VersionMismatch, or Nack
+//! Busy while Active) and starts a session with a fresh controller; ConfigSet and
+//! ConfigSetBatch stage values (ConfigAck, or Nack UnknownKey / NonFinite / OutOfRange,
+//! the batch then ignored entirely); ConfigCommit validates and applies them (ConfigAck,
+//! or Nack Inconsistent / Busy); ModeCommand goes to [`Controller::command`]; each
+//! SensorFrame with a new step `k` is one [`Controller::step`], answered by an
+//! ActuatorCommand of the same precision (f32 frame, f32 answer; f64 frame, f64
+//! answer) and, every `telemetry_every` steps, a Telemetry frame; a repeat of the last
+//! `k` (the host retransmitting after a loss) is answered with the same command again
+//! without stepping; an older `k` is ignored. No new sensor frame within
+//! `watchdog_us`: the controller is commanded Safe (zero torques), `Faults::WATCHDOG`
+//! is raised in the next answer and the `WATCHDOG` status flag stays set until Reset.
+
+use hil_protocol::message::{capability, status_flags};
+use hil_protocol::{
+    ActuatorCommand, ConfigAck, ConfigEntry, Counters, DecodeError, Decoder, Encoder, Frame,
+    Header, Heartbeat, Hello, Message, Mode as WireMode, Nack, NackReason, Role, SensorFrame,
+    SeqCheck, Telemetry as WireTelemetry, MAX_WIRE_FRAME_LEN, PROTOCOL_VERSION,
+};
+
+use crate::config::{Config, ConfigError};
+use crate::config_keys::{self, KeyError};
+use crate::controller::{Command, Controller, Mode, Output, ReconfigureError, Sensors};
+use crate::faults::Faults;
+use crate::real::Real;
+
+/// The caller's monotonic clock, microseconds since an arbitrary epoch.
+pub type Clock = u64;
+
+/// Settings of the node around the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NodeConfig {
+    /// Sensor watchdog: Safe when no new sensor frame arrived for this long (µs of
+    /// [`Clock`]); 0 = off. Armed by the first sensor frame after Hello or Reset.
+    pub watchdog_us: u64,
+    /// Telemetry every N steps (on `k % N == 0`); 0 = off.
+    pub telemetry_every: u32,
+    /// Heartbeat period (µs of [`Clock`]); 0 = only on events (rejected frames, watchdog,
+    /// a heartbeat from the host).
+    pub heartbeat_every_us: u64,
+    /// Accept the f64 frame variants (a UART build may refuse them: Nack Unsupported).
+    pub f64_frames: bool,
+    /// Build identifier sent in HelloAck.
+    pub build_id: u32,
+}
+
+impl Default for NodeConfig {
+    fn default() -> Self {
+        Self {
+            watchdog_us: 5_000,
+            telemetry_every: 10,
+            heartbeat_every_us: 1_000_000,
+            f64_frames: true,
+            build_id: 0,
+        }
+    }
+}
+
+/// What the node did, one saturating counter per event.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NodeCounters {
+    /// Hello frames answered with HelloAck.
+    pub hellos: u32,
+    /// Hello frames refused (version mismatch).
+    pub version_mismatches: u32,
+    /// Sensor frames with a new `k`: controller steps.
+    pub steps: u32,
+    /// Sensor frames repeating the last `k`: the cached answer was sent again.
+    pub repeats: u32,
+    /// Sensor frames older than the last `k`: ignored.
+    pub stale: u32,
+    /// Frames repeating the previous sequence number (link duplicates): ignored.
+    pub duplicates: u32,
+    /// Configuration entries staged.
+    pub config_entries: u32,
+    /// ConfigAck sent.
+    pub config_acks: u32,
+    /// Nack sent (any reason).
+    pub nacks: u32,
+    /// Configurations applied.
+    pub commits: u32,
+    /// Mode commands applied.
+    pub mode_commands: u32,
+    /// Frames of a type the node does not accept (Nack Unsupported or ignored).
+    pub unsupported: u32,
+    /// ActuatorCommand frames sent (repeats included).
+    pub actuator_sent: u32,
+    /// Telemetry frames sent.
+    pub telemetry_sent: u32,
+    /// Heartbeat frames sent.
+    pub heartbeats_sent: u32,
+    /// Watchdog trips.
+    pub watchdog_trips: u32,
+    /// Frames that could not be encoded (a defect if non-zero).
+    pub encode_errors: u32,
+}
+
+fn inc(c: &mut u32) {
+    *c = c.saturating_add(1);
+}
+
+/// The last answer, kept for a retransmitted sensor frame.
+#[derive(Clone, Copy, Debug)]
+enum Answer {
+    F32(ActuatorCommand<f32>),
+    F64(ActuatorCommand<f64>),
+}
+
+/// The controller behind the protocol.
+#[derive(Debug)]
+pub struct Node<T: Real> {
+    controller: Controller<T>,
+    pending: Config<T>,
+    staged: u16,
+    last_config_error: Option<ConfigError>,
+    decoder: Decoder,
+    encoder: Encoder,
+    cfg: NodeConfig,
+    last_k: Option<u32>,
+    answer: Option<Answer>,
+    last_frame_at: Option<Clock>,
+    watchdog: bool,
+    watchdog_event: bool,
+    tripped_at: Option<Clock>,
+    next_heartbeat: Option<Clock>,
+    rejected_seen: u32,
+    counters: NodeCounters,
+}
+
+fn to_f64<T: Real>(v: T) -> f64 {
+    nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN)
+}
+
+fn to_f32<T: Real>(v: T) -> f32 {
+    to_f64(v) as f32
+}
+
+/// Precision-independent view of a received sensor frame.
+struct Received {
+    k: u32,
+    q: [f64; 9],
+    qd: [f64; 9],
+    fe: f64,
+    f64_wire: bool,
+}
+
+impl<T: Real> Node<T> {
+    /// A node in Standby around a controller with `config`.
+    pub fn new(config: Config<T>, node: NodeConfig) -> Result<Self, ConfigError> {
+        let controller = Controller::new(config)?;
+        Ok(Self {
+            pending: *controller.config(),
+            controller,
+            staged: 0,
+            last_config_error: None,
+            decoder: Decoder::new(),
+            encoder: Encoder::new(),
+            cfg: node,
+            last_k: None,
+            answer: None,
+            last_frame_at: None,
+            watchdog: false,
+            watchdog_event: false,
+            tripped_at: None,
+            next_heartbeat: None,
+            rejected_seen: 0,
+            counters: NodeCounters::default(),
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller<T> {
+        &self.controller
+    }
+
+    /// The node settings.
+    pub fn node_config(&self) -> &NodeConfig {
+        &self.cfg
+    }
+
+    /// What the node did.
+    pub fn counters(&self) -> &NodeCounters {
+        &self.counters
+    }
+
+    /// The receive counters of the host-to-controller decoder.
+    pub fn decoder_counters(&self) -> &Counters {
+        self.decoder.counters()
+    }
+
+    /// Whether the watchdog has tripped since the last Hello or Reset.
+    pub fn watchdog_tripped(&self) -> bool {
+        self.watchdog
+    }
+
+    /// Clock value of the last watchdog trip.
+    pub fn tripped_at(&self) -> Option<Clock> {
+        self.tripped_at
+    }
+
+    /// The last step `k` used.
+    pub fn last_k(&self) -> Option<u32> {
+        self.last_k
+    }
+
+    /// Entries staged since the last commit.
+    pub fn staged(&self) -> u16 {
+        self.staged
+    }
+
+    /// Why the last ConfigCommit was refused as invalid (the field is not on the wire).
+    pub fn last_config_error(&self) -> Option<ConfigError> {
+        self.last_config_error
+    }
+
+    /// Feeds received bytes; answers go to `out`. Also runs [`Node::tick`].
+    pub fn on_bytes<F: FnMut(&[u8])>(&mut self, now: Clock, bytes: &[u8], out: &mut F) {
+        for &b in bytes {
+            if let Some(outcome) = self.decoder.feed(b) {
+                self.handle(now, outcome, out);
+            }
+        }
+        let rejected = self.decoder.counters().rejected();
+        if rejected != self.rejected_seen {
+            // Tell the host at once that something it sent was lost.
+            self.rejected_seen = rejected;
+            self.heartbeat(now, out);
+        }
+        self.tick(now, out);
+    }
+
+    /// Runs the watchdog and the periodic heartbeat.
+    pub fn tick<F: FnMut(&[u8])>(&mut self, now: Clock, out: &mut F) {
+        if let Some(at) = self.last_frame_at {
+            if self.cfg.watchdog_us > 0
+                && !self.watchdog
+                && now.saturating_sub(at) >= self.cfg.watchdog_us
+            {
+                self.controller.command(Command::Safe);
+                self.watchdog = true;
+                self.watchdog_event = true;
+                self.tripped_at = Some(now);
+                inc(&mut self.counters.watchdog_trips);
+                self.heartbeat(now, out);
+            }
+        }
+        if self.cfg.heartbeat_every_us > 0 {
+            match self.next_heartbeat {
+                None => self.next_heartbeat = Some(now.saturating_add(self.cfg.heartbeat_every_us)),
+                Some(due) if now >= due => {
+                    self.next_heartbeat = Some(now.saturating_add(self.cfg.heartbeat_every_us));
+                    self.heartbeat(now, out);
+                }
+                Some(_) => {}
+            }
+        }
+    }
+
+    fn send<F: FnMut(&[u8])>(&mut self, msg: &Message, out: &mut F) {
+        // One leading 0x00 (flush), then the frame.
+        let mut buf = [0u8; MAX_WIRE_FRAME_LEN + 1];
+        let Some(frame) = buf.get_mut(1..) else {
+            return;
+        };
+        match self.encoder.encode(msg, frame) {
+            Ok(n) => {
+                if let Some(bytes) = buf.get(..n + 1) {
+                    out(bytes);
+                }
+            }
+            Err(_) => inc(&mut self.counters.encode_errors),
+        }
+    }
+
+    fn heartbeat<F: FnMut(&[u8])>(&mut self, now: Clock, out: &mut F) {
+        let hb = Heartbeat::from_counters((now / 1000) as u32, self.decoder.counters());
+        inc(&mut self.counters.heartbeats_sent);
+        self.send(&Message::Heartbeat(hb), out);
+    }
+
+    fn nack<F: FnMut(&[u8])>(&mut self, h: &Header, reason: NackReason, out: &mut F) {
+        inc(&mut self.counters.nacks);
+        let nack = Nack {
+            ref_type: h.msg_type,
+            ref_seq: h.seq,
+            reason,
+        };
+        self.send(&Message::Nack(nack), out);
+    }
+
+    fn ack<F: FnMut(&[u8])>(&mut self, h: &Header, out: &mut F) {
+        inc(&mut self.counters.config_acks);
+        let ack = ConfigAck {
+            ref_type: h.msg_type,
+            ref_seq: h.seq,
+        };
+        self.send(&Message::ConfigAck(ack), out);
+    }
+
+    fn handle<F: FnMut(&[u8])>(
+        &mut self,
+        now: Clock,
+        outcome: Result<Frame, DecodeError>,
+        out: &mut F,
+    ) {
+        // Rejections are counted by the decoder and reported by a heartbeat.
+        let Ok(frame) = outcome else { return };
+        if frame.seq == SeqCheck::Duplicate {
+            inc(&mut self.counters.duplicates);
+            return;
+        }
+        let h = frame.header;
+        match frame.message {
+            Message::Hello(hello) => self.on_hello(&h, &hello, out),
+            Message::ConfigSet(e) => self.on_config(&h, core::slice::from_ref(&e), out),
+            Message::ConfigSetBatch(b) => self.on_config(&h, &b.entries, out),
+            Message::ConfigCommit(c) => self.on_commit(&h, c.count, out),
+            Message::ModeCommand(m) => self.on_mode(m),
+            Message::SensorFrameF32(s) => self.on_sensors(
+                now,
+                Received {
+                    k: s.k,
+                    q: s.q.map(f64::from),
+                    qd: s.qd.map(f64::from),
+                    fe: f64::from(s.fe),
+                    f64_wire: false,
+                },
+                out,
+            ),
+            Message::SensorFrameF64(s) => {
+                if !self.cfg.f64_frames {
+                    inc(&mut self.counters.unsupported);
+                    self.nack(&h, NackReason::Unsupported, out);
+                    return;
+                }
+                self.on_sensors(
+                    now,
+                    Received {
+                        k: s.k,
+                        q: s.q,
+                        qd: s.qd,
+                        fe: s.fe,
+                        f64_wire: true,
+                    },
+                    out,
+                )
+            }
+            Message::Heartbeat(_) => self.heartbeat(now, out),
+            Message::HelloAck(_)
+            | Message::ConfigAck(_)
+            | Message::ActuatorCommandF32(_)
+            | Message::ActuatorCommandF64(_)
+            | Message::Telemetry(_) => {
+                inc(&mut self.counters.unsupported);
+                self.nack(&h, NackReason::Unsupported, out);
+            }
+            // Never answer a Nack with a Nack.
+            Message::Nack(_) => inc(&mut self.counters.unsupported),
+        }
+    }
+
+    fn on_hello<F: FnMut(&[u8])>(&mut self, h: &Header, hello: &Hello, out: &mut F) {
+        if h.version != PROTOCOL_VERSION || !hello.is_compatible() {
+            inc(&mut self.counters.version_mismatches);
+            self.nack(h, NackReason::VersionMismatch, out);
+            return;
+        }
+        if self.controller.mode() == Mode::Active {
+            self.nack(h, NackReason::Busy, out);
+            return;
+        }
+        // A new session: a fresh controller with the configuration in force.
+        if let Ok(fresh) = Controller::new(*self.controller.config()) {
+            self.controller = fresh;
+        }
+        self.pending = *self.controller.config();
+        self.staged = 0;
+        self.last_k = None;
+        self.answer = None;
+        self.last_frame_at = None;
+        self.watchdog = false;
+        self.watchdog_event = false;
+        inc(&mut self.counters.hellos);
+        let ack = Hello {
+            protocol_version: PROTOCOL_VERSION,
+            role: Role::Controller,
+            capabilities: capability::TELEMETRY
+                | capability::CONFIG_BATCH
+                | if self.cfg.f64_frames {
+                    capability::F64_FRAMES
+                } else {
+                    0
+                },
+            build_id: self.cfg.build_id,
+        };
+        self.send(&Message::HelloAck(ack), out);
+    }
+
+    fn on_config<F: FnMut(&[u8])>(&mut self, h: &Header, entries: &[ConfigEntry], out: &mut F) {
+        let mut scratch = self.pending;
+        for e in entries {
+            if let Err(err) = config_keys::set(&mut scratch, e.key, e.value) {
+                let reason = match err {
+                    KeyError::UnknownKey => NackReason::UnknownKey,
+                    KeyError::NonFinite => NackReason::NonFinite,
+                    KeyError::OutOfRange => NackReason::OutOfRange,
+                };
+                self.nack(h, reason, out);
+                return;
+            }
+        }
+        self.pending = scratch;
+        // At most 16 entries per frame.
+        let n = u16::try_from(entries.len()).unwrap_or(u16::MAX);
+        self.staged = self.staged.saturating_add(n);
+        self.counters.config_entries = self.counters.config_entries.saturating_add(u32::from(n));
+        self.ack(h, out);
+    }
+
+    fn discard_staged(&mut self) {
+        self.pending = *self.controller.config();
+        self.staged = 0;
+    }
+
+    fn on_commit<F: FnMut(&[u8])>(&mut self, h: &Header, count: u16, out: &mut F) {
+        if count != self.staged {
+            // Entries were lost or repeated: the host uploads again.
+            self.discard_staged();
+            self.nack(h, NackReason::Inconsistent, out);
+            return;
+        }
+        match self.controller.reconfigure(self.pending) {
+            Ok(()) => {
+                self.staged = 0;
+                self.last_config_error = None;
+                inc(&mut self.counters.commits);
+                self.ack(h, out);
+            }
+            // Kept: the host may disable and commit again.
+            Err(ReconfigureError::Busy) => self.nack(h, NackReason::Busy, out),
+            Err(ReconfigureError::Invalid(e)) => {
+                self.last_config_error = Some(e);
+                self.discard_staged();
+                self.nack(h, NackReason::Inconsistent, out);
+            }
+        }
+    }
+
+    fn on_mode(&mut self, m: WireMode) {
+        inc(&mut self.counters.mode_commands);
+        let cmd = match m {
+            WireMode::Enable => Command::Enable,
+            WireMode::Disable => Command::Disable,
+            WireMode::Reset => Command::Reset,
+            WireMode::Safe => Command::Safe,
+        };
+        self.controller.command(cmd);
+        if cmd == Command::Reset {
+            self.watchdog = false;
+            self.watchdog_event = false;
+            // Re-armed by the next sensor frame.
+            self.last_frame_at = None;
+        }
+    }
+
+    fn on_sensors<F: FnMut(&[u8])>(&mut self, now: Clock, s: Received, out: &mut F) {
+        if let Some(last) = self.last_k {
+            if s.k == last {
+                inc(&mut self.counters.repeats);
+                if let Some(answer) = self.answer {
+                    self.send_answer(answer, out);
+                }
+                return;
+            }
+            if s.k < last {
+                inc(&mut self.counters.stale);
+                return;
+            }
+        }
+        let c = |v: f64| -> T { nalgebra::convert(v) };
+        let sensors = Sensors {
+            t: c(f64::from(s.k)) * self.controller.config().dt,
+            q: s.q.map(c),
+            qd: s.qd.map(c),
+            fe: c(s.fe),
+        };
+        let output = self.controller.step(&sensors);
+        self.last_k = Some(s.k);
+        self.last_frame_at = Some(now);
+        inc(&mut self.counters.steps);
+        let answer = self.answer_of(s.k, &output, s.f64_wire);
+        self.answer = Some(answer);
+        self.send_answer(answer, out);
+        let every = self.cfg.telemetry_every;
+        if every > 0 && s.k.is_multiple_of(every) {
+            self.send_telemetry(s.k, &output, out);
+        }
+    }
+
+    fn answer_of(&mut self, k: u32, o: &Output<T>, f64_wire: bool) -> Answer {
+        let st = &o.status;
+        let mut flags = 0u16;
+        if st.mode == Mode::Active {
+            flags |= status_flags::ENABLED;
+        }
+        if st.saturated() {
+            flags |= status_flags::SATURATED;
+        }
+        if st.mode == Mode::Safe {
+            flags |= status_flags::SAFE_MODE;
+        }
+        if self.watchdog {
+            flags |= status_flags::WATCHDOG;
+        }
+        if self.staged > 0 {
+            flags |= status_flags::CONFIG_PENDING;
+        }
+        let mut faults = st.faults;
+        if core::mem::take(&mut self.watchdog_event) {
+            faults |= Faults::WATCHDOG;
+        }
+        let stage = st.stage as u8;
+        if f64_wire {
+            Answer::F64(ActuatorCommand {
+                k,
+                tau: o.torques.map(to_f64),
+                stage,
+                flags,
+                faults: faults.0,
+                funnel_margin: to_f64(st.funnel_margin),
+            })
+        } else {
+            Answer::F32(ActuatorCommand {
+                k,
+                tau: o.torques.map(to_f32),
+                stage,
+                flags,
+                faults: faults.0,
+                funnel_margin: to_f32(st.funnel_margin),
+            })
+        }
+    }
+
+    fn send_answer<F: FnMut(&[u8])>(&mut self, answer: Answer, out: &mut F) {
+        inc(&mut self.counters.actuator_sent);
+        let msg = match answer {
+            Answer::F32(a) => Message::ActuatorCommandF32(a),
+            Answer::F64(a) => Message::ActuatorCommandF64(a),
+        };
+        self.send(&msg, out);
+    }
+
+    fn send_telemetry<F: FnMut(&[u8])>(&mut self, k: u32, o: &Output<T>, out: &mut F) {
+        let t = &o.telemetry;
+        let tel = WireTelemetry {
+            k,
+            e: t.e.map(to_f32),
+            mu: to_f32(t.mu),
+            s: t.s.map(to_f32),
+            w_norm: to_f32(t.w_norm),
+            x: t.x.map(to_f32),
+            xc: t.xc.map(to_f32),
+            fe: to_f32(t.fe),
+            fd: to_f32(t.fd),
+            step_cost: 0,
+        };
+        inc(&mut self.counters.telemetry_sent);
+        self.send(&Message::Telemetry(tel), out);
+    }
+}
+
+// Compile-time: the SensorFrame layout the node relies on.
+const _: () = assert!(SensorFrame::<f64>::LEN == 156);
