@@ -99,6 +99,18 @@ pub fn write_run(dir: &Path, run: &Finished) -> Result<Vec<PathBuf>, String> {
 
 /// Writes the figures of the runs (the first is the primary, a second is overlaid).
 pub fn write_figures(dir: &Path, runs: &[Finished]) -> Result<Vec<PathBuf>, String> {
-    let _ = (dir, runs);
-    Ok(Vec::new())
+    let Some(first) = runs.first() else {
+        return Ok(Vec::new());
+    };
+    fn series(r: &Finished) -> crate::plots::Series<'_> {
+        crate::plots::Series {
+            label: law_name(r.scenario.controller.law),
+            rows: &r.record.rows,
+        }
+    }
+    let primary = series(first);
+    let secondary = runs.get(1).map(series);
+    let f = &first.scenario.controller.funnel;
+    crate::plots::write_figures(dir, &primary, secondary.as_ref(), (f.kappa_lo, f.kappa_hi))
+        .map_err(|e| e.to_string())
 }
