@@ -61,6 +61,9 @@ struct FlyArgs {
     /// Override the simulated time (s).
     #[arg(long)]
     duration: Option<f64>,
+    /// Scale the PD baseline's bandwidth by S (Kp by S^2, Kd by S), for tuning sweeps.
+    #[arg(long)]
+    pd_scale: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -101,6 +104,13 @@ impl FlyArgs {
         }
         if let Some(d) = self.duration {
             s.duration = d;
+        }
+        if let Some(k) = self.pd_scale {
+            if !(k.is_finite() && k > 0.0) {
+                return Err("--pd-scale must be > 0".into());
+            }
+            s.controller.pd.kp = s.controller.pd.kp.map(|g| g * k * k);
+            s.controller.pd.kd = s.controller.pd.kd.map(|g| g * k);
         }
         s.validate().map_err(|e| e.to_string())?;
         Ok(s)
