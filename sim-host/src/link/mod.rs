@@ -1,7 +1,18 @@
 //! The closed loop across a link: the controller at the other end of a byte stream
 //! (another process, a TCP peer, a serial device, QEMU), speaking `hil-protocol`.
 
+pub mod host;
+pub mod inject;
+pub mod transport;
+
 use std::path::PathBuf;
+use std::time::Duration;
+
+use controller::node::NodeConfig;
+
+pub use host::{HostLink, Stats, Wire};
+use inject::Injector;
+pub use transport::{Loopback, Stream, Transport};
 
 use crate::closed_loop::Endpoint;
 use crate::scenario::Scenario;
@@ -44,13 +55,22 @@ impl std::str::FromStr for LinkSpec {
 }
 
 /// Link options from the command line.
+///
+/// `inject` is a comma-separated list of `key=value` (PROTOCOL.md §15.6). Fault keys:
+/// `corrupt=P` (bit flip per byte), `drop=P` (per byte), `frame_drop=P`, `duplicate=P`,
+/// `delay=P` and `delay_ms=D` (per frame, wall clock), `cut_at=T` and `cut_for=D`
+/// (simulated seconds; no `cut_for` = for good), `seed=S`; applied on the host side of
+/// the byte stream in both directions. Link keys: `wire=f32|f64`, `retry_ms`,
+/// `step_timeout_ms`, `attempts`, `dead_ms` (0 = never abort), `telemetry_every`,
+/// `telemetry_wait_ms`, `watchdog_ms`, `heartbeat_ms`, `setup_timeout_ms`, `baud`,
+/// `node=PATH` (the `controller-node` executable for `pipe`).
 #[derive(Clone, Debug)]
 pub struct LinkOptions {
     /// Where the controller is.
     pub spec: LinkSpec,
     /// Record the raw bytes of both directions to this file.
     pub record: Option<PathBuf>,
-    /// Fault injection specification (e.g. `corrupt=0.01,seed=7`).
+    /// Fault injection and link settings (e.g. `corrupt=0.01,seed=7`).
     pub inject: Option<String>,
     /// Paced real time instead of lockstep.
     pub paced: bool,
@@ -62,11 +82,257 @@ pub trait Link: Endpoint {
     fn report(&self) -> String;
 }
 
+/// Link tuning (defaults per transport; overridable through `--inject`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Precision of the periodic frames.
+    pub wire: Wire,
+    /// Lockstep: silence after which a sensor frame is sent again.
+    pub retry: Duration,
+    /// Lockstep: give a step up (zero torques) after this long.
+    pub step_timeout: Duration,
+    /// Lockstep: most transmissions of one sensor frame.
+    pub attempts: u32,
+    /// Abort when the link has been dead this long (ms; 0 = never): wall clock, or the
+    /// simulated clock for `loopback`.
+    pub dead_ms: f64,
+    /// Telemetry decimation asked of the node (0 = off).
+    pub telemetry_every: u32,
+    /// Lockstep: how long to wait for a due Telemetry frame after its command.
+    pub telemetry_wait: Duration,
+    /// Node watchdog (ms; `pipe` and `loopback`, whose node this host starts).
+    pub watchdog_ms: f64,
+    /// Node heartbeat period (ms; `pipe` and `loopback`).
+    pub heartbeat_ms: f64,
+    /// Handshake and upload: give up after this long.
+    pub setup_timeout: Duration,
+    /// Handshake and upload: most transmissions of one request.
+    pub setup_attempts: u32,
+    /// Full configuration uploads tried before giving up.
+    pub uploads: u32,
+    /// Serial line rate.
+    pub baud: u32,
+    /// The `controller-node` executable (pipe).
+    pub node: Option<PathBuf>,
+    /// Steps of the run (the final heartbeat is requested after the last).
+    pub steps: u64,
+}
+
+impl Settings {
+    /// Defaults for a transport and timing mode.
+    pub fn defaults(spec: &LinkSpec, paced: bool) -> Self {
+        let serial = matches!(spec, LinkSpec::Serial(_));
+        Self {
+            wire: if serial { Wire::F32 } else { Wire::F64 },
+            retry: Duration::from_millis(5),
+            step_timeout: Duration::from_millis(if serial { 100 } else { 50 }),
+            attempts: 1000,
+            dead_ms: 2000.0,
+            telemetry_every: if serial { 10 } else { 1 },
+            telemetry_wait: Duration::from_millis(5),
+            watchdog_ms: match spec {
+                LinkSpec::Loopback => 5.0,
+                _ if paced => 5.0,
+                // Lockstep over a process boundary: the host may be descheduled for
+                // milliseconds on a loaded machine; a trip would end the mission.
+                _ => 250.0,
+            },
+            heartbeat_ms: 100.0,
+            setup_timeout: Duration::from_secs(10),
+            setup_attempts: 10_000,
+            uploads: 20,
+            baud: hil_protocol::budget::UART_BAUD as u32,
+            node: None,
+            steps: 0,
+        }
+    }
+
+    /// Applies one link key; `Ok(false)` when `key` is not a link key.
+    pub fn parse_pair(&mut self, key: &str, value: &str) -> Result<bool, String> {
+        let num = |v: &str| -> Result<f64, String> {
+            match v.parse::<f64>() {
+                Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+                _ => Err(format!("--inject {key}={v}: expected a number >= 0")),
+            }
+        };
+        let ms = |v: &str| num(v).map(|x| Duration::from_secs_f64(x / 1000.0));
+        let int = |v: &str| -> Result<u32, String> {
+            v.parse::<u32>()
+                .map_err(|_| format!("--inject {key}={v}: expected an integer"))
+        };
+        match key {
+            "wire" => {
+                self.wire = match value {
+                    "f32" => Wire::F32,
+                    "f64" => Wire::F64,
+                    _ => return Err(format!("--inject wire={value}: expected f32 or f64")),
+                }
+            }
+            "retry_ms" => self.retry = ms(value)?,
+            "step_timeout_ms" => self.step_timeout = ms(value)?,
+            "attempts" => self.attempts = int(value)?.max(1),
+            "dead_ms" => self.dead_ms = num(value)?,
+            "telemetry_every" => self.telemetry_every = int(value)?,
+            "telemetry_wait_ms" => self.telemetry_wait = ms(value)?,
+            "watchdog_ms" => self.watchdog_ms = num(value)?,
+            "heartbeat_ms" => self.heartbeat_ms = num(value)?,
+            "setup_timeout_ms" => self.setup_timeout = ms(value)?,
+            "baud" => self.baud = int(value)?,
+            "node" => self.node = Some(PathBuf::from(value)),
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Node settings for a node this host starts.
+    pub fn node_config(&self) -> NodeConfig {
+        NodeConfig {
+            watchdog_us: (self.watchdog_ms * 1000.0).round() as u64,
+            telemetry_every: self.telemetry_every,
+            heartbeat_every_us: (self.heartbeat_ms * 1000.0).round() as u64,
+            f64_frames: true,
+            build_id: 0,
+        }
+    }
+}
+
+/// Parses `--inject` into link settings and faults.
+pub fn parse_inject(
+    inject: Option<&str>,
+    spec: &LinkSpec,
+    paced: bool,
+) -> Result<(Settings, inject::Faults), String> {
+    let mut settings = Settings::defaults(spec, paced);
+    let mut faults = inject::Faults::default();
+    for item in inject.unwrap_or("").split(',').map(str::trim) {
+        if item.is_empty() {
+            continue;
+        }
+        let (k, v) = item.split_once('=').ok_or_else(|| {
+            format!("--inject `{item}`: expected key=value (see docs/PROTOCOL.md §15.6)")
+        })?;
+        if !faults.parse_pair(k, v)? && !settings.parse_pair(k, v)? {
+            return Err(format!(
+                "--inject: unknown key `{k}`; faults: corrupt, drop, frame_drop, duplicate, delay, delay_ms, cut_at, cut_for, seed; link: wire, retry_ms, step_timeout_ms, attempts, dead_ms, telemetry_every, telemetry_wait_ms, watchdog_ms, heartbeat_ms, setup_timeout_ms, baud, node"
+            ));
+        }
+    }
+    Ok((settings, faults))
+}
+
+/// The `controller-node` executable next to the running one (or in its parent folder,
+/// for test executables in `deps/`), or `$CONTROLLER_NODE`.
+pub fn find_node() -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os("CONTROLLER_NODE") {
+        return Ok(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let name = format!("controller-node{}", std::env::consts::EXE_SUFFIX);
+    let mut dir = exe.parent();
+    for _ in 0..2 {
+        if let Some(d) = dir {
+            let candidate = d.join(&name);
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+            dir = d.parent();
+        }
+    }
+    Err(format!(
+        "cannot find the {name} executable next to {} (build it with `cargo build -p sim-host --bin controller-node`, or set CONTROLLER_NODE or --inject node=PATH)",
+        exe.display()
+    ))
+}
+
+fn steps_of(scenario: &Scenario) -> u64 {
+    (scenario.duration / scenario.controller.dt).round() as u64 + 1
+}
+
+/// Opens a loopback link (a [`controller::node::Node`] in this process on the simulated
+/// clock), with explicit settings.
+pub fn open_loopback(
+    options: &LinkOptions,
+    mut settings: Settings,
+    faults: inject::Faults,
+    scenario: &Scenario,
+) -> Result<HostLink<Loopback>, String> {
+    settings.steps = steps_of(scenario);
+    let transport = Loopback::new(settings.node_config())?;
+    let mut link = HostLink::new(
+        "loopback",
+        transport,
+        settings,
+        options.paced,
+        Injector::new(faults),
+        options.record.as_deref(),
+        scenario.controller,
+    )?;
+    link.setup()?;
+    Ok(link)
+}
+
+/// Opens a byte-stream link (pipe, tcp, serial), with explicit settings.
+pub fn open_stream(
+    options: &LinkOptions,
+    mut settings: Settings,
+    faults: inject::Faults,
+    scenario: &Scenario,
+) -> Result<HostLink<Stream>, String> {
+    settings.steps = steps_of(scenario);
+    let (name, transport) = match &options.spec {
+        LinkSpec::Pipe => {
+            let node = match &settings.node {
+                Some(p) => p.clone(),
+                None => find_node()?,
+            };
+            let args = vec![
+                "--stdio".to_owned(),
+                "--watchdog-ms".to_owned(),
+                settings.watchdog_ms.to_string(),
+                "--telemetry-every".to_owned(),
+                settings.telemetry_every.to_string(),
+                "--heartbeat-ms".to_owned(),
+                settings.heartbeat_ms.to_string(),
+            ];
+            ("pipe".to_owned(), Stream::spawn(&node, &args)?)
+        }
+        LinkSpec::Tcp(addr) => (format!("tcp:{addr}"), Stream::tcp(addr)?),
+        LinkSpec::Serial(path) => (
+            format!("serial:{}", path.display()),
+            Stream::serial(path, settings.baud)?,
+        ),
+        other => return Err(format!("--link {other:?} is not a byte stream")),
+    };
+    let mut link = HostLink::new(
+        &name,
+        transport,
+        settings,
+        options.paced,
+        Injector::new(faults),
+        options.record.as_deref(),
+        scenario.controller,
+    )?;
+    link.setup()?;
+    Ok(link)
+}
+
 /// Opens the link for a scenario (uploading its controller configuration).
 pub fn open(options: &LinkOptions, scenario: &Scenario) -> Result<Option<Box<dyn Link>>, String> {
-    let _ = scenario;
+    let (settings, faults) = parse_inject(options.inject.as_deref(), &options.spec, options.paced)?;
     match options.spec {
-        LinkSpec::InProcess => Ok(None),
-        _ => Err(format!("--link {:?} is not available yet", options.spec)),
+        LinkSpec::InProcess => {
+            if options.inject.is_some() || options.record.is_some() || options.paced {
+                return Err(
+                    "--inject, --record-link and --paced need a --link other than inproc".into(),
+                );
+            }
+            Ok(None)
+        }
+        LinkSpec::Loopback => Ok(Some(Box::new(open_loopback(
+            options, settings, faults, scenario,
+        )?))),
+        _ => Ok(Some(Box::new(open_stream(
+            options, settings, faults, scenario,
+        )?))),
     }
 }

@@ -1,0 +1,236 @@
+//! Byte transports under the host link: the in-process loopback node, and byte streams
+//! (a child process's stdin/stdout, TCP, a serial device) read by a thread.
+
+use std::io::{Read, Write};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::time::Duration;
+
+use controller::node::{Clock, Node, NodeConfig};
+use controller::Config;
+
+/// A full-duplex byte stream to a controller node.
+pub trait Transport {
+    /// Writes bytes to the node.
+    fn send(&mut self, bytes: &[u8]) -> Result<(), String>;
+    /// Waits up to `timeout` for bytes from the node and appends them to `buf`. `Ok(())`
+    /// with nothing appended on timeout; `Err` when the stream is closed.
+    fn recv(&mut self, timeout: Duration, buf: &mut Vec<u8>) -> Result<(), String>;
+    /// The simulated time advanced to `t_us` (only the loopback node runs on it).
+    fn advance(&mut self, t_us: Clock) {
+        let _ = t_us;
+    }
+    /// Whether waiting makes sense (false for the synchronous loopback).
+    fn asynchronous(&self) -> bool {
+        true
+    }
+}
+
+/// A [`Node`] in this process, on the simulated clock: bytes sent are fed to it at once,
+/// its answers are returned by the next `recv`.
+#[derive(Debug)]
+pub struct Loopback {
+    node: Node<f64>,
+    now: Clock,
+    outbox: Vec<u8>,
+}
+
+impl Loopback {
+    /// A node with the paper's configuration (the host uploads the scenario's).
+    pub fn new(node: NodeConfig) -> Result<Self, String> {
+        Ok(Self {
+            node: Node::new(Config::paper(), node).map_err(|e| e.to_string())?,
+            now: 0,
+            outbox: Vec::new(),
+        })
+    }
+    /// The node.
+    pub fn node(&self) -> &Node<f64> {
+        &self.node
+    }
+    /// The node's clock (µs of simulated time).
+    pub fn now(&self) -> Clock {
+        self.now
+    }
+}
+
+impl Transport for Loopback {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let outbox = &mut self.outbox;
+        self.node
+            .on_bytes(self.now, bytes, &mut |b: &[u8]| outbox.extend_from_slice(b));
+        Ok(())
+    }
+    fn recv(&mut self, _timeout: Duration, buf: &mut Vec<u8>) -> Result<(), String> {
+        buf.append(&mut self.outbox);
+        Ok(())
+    }
+    fn advance(&mut self, t_us: Clock) {
+        self.now = self.now.max(t_us);
+        let outbox = &mut self.outbox;
+        self.node
+            .tick(self.now, &mut |b: &[u8]| outbox.extend_from_slice(b));
+    }
+    fn asynchronous(&self) -> bool {
+        false
+    }
+}
+
+/// A byte stream: a writer, and a thread that reads into a channel.
+pub struct Stream {
+    writer: Box<dyn Write + Send>,
+    rx: Receiver<Vec<u8>>,
+    child: Option<Child>,
+    closed: bool,
+}
+
+impl std::fmt::Debug for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stream")
+            .field("child", &self.child.as_ref().map(Child::id))
+            .field("closed", &self.closed)
+            .finish()
+    }
+}
+
+fn reader_thread(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        loop {
+            match r.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    if tx.send(buf[..n].to_vec()).is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+    });
+    rx
+}
+
+impl Stream {
+    /// Spawns `program args..` and talks over its stdin/stdout (stderr is inherited).
+    pub fn spawn(program: &std::path::Path, args: &[String]) -> Result<Self, String> {
+        let mut child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| format!("cannot start {}: {e}", program.display()))?;
+        let stdin: ChildStdin = child.stdin.take().ok_or("child has no stdin")?;
+        let stdout = child.stdout.take().ok_or("child has no stdout")?;
+        Ok(Self {
+            writer: Box::new(stdin),
+            rx: reader_thread(stdout),
+            child: Some(child),
+            closed: false,
+        })
+    }
+
+    /// Connects to a node listening on TCP.
+    pub fn tcp(addr: &str) -> Result<Self, String> {
+        let s = std::net::TcpStream::connect(addr)
+            .map_err(|e| format!("cannot connect to controller node at {addr}: {e}"))?;
+        let _ = s.set_nodelay(true);
+        let r = s.try_clone().map_err(|e| e.to_string())?;
+        Ok(Self {
+            writer: Box::new(s),
+            rx: reader_thread(r),
+            child: None,
+            closed: false,
+        })
+    }
+
+    /// Opens a serial device (put in raw mode with `stty` when available).
+    pub fn serial(path: &std::path::Path, baud: u32) -> Result<Self, String> {
+        configure_serial(path, baud);
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(path)
+            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+        let r = f.try_clone().map_err(|e| e.to_string())?;
+        Ok(Self {
+            writer: Box::new(f),
+            rx: reader_thread(r),
+            child: None,
+            closed: false,
+        })
+    }
+}
+
+/// Raw 8N1 at `baud` through `stty` (best effort: a pty or a preconfigured device works
+/// without it).
+pub fn configure_serial(path: &std::path::Path, baud: u32) {
+    let ok = Command::new("stty")
+        .arg("-F")
+        .arg(path)
+        .args(["raw", "-echo", "-crtscts", "cs8", "-cstopb", "-parenb"])
+        .arg(baud.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!(
+            "link: could not set {} to raw {baud} baud with stty; using it as configured",
+            path.display()
+        );
+    }
+}
+
+impl Transport for Stream {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), String> {
+        if self.closed {
+            return Err("link closed".into());
+        }
+        self.writer
+            .write_all(bytes)
+            .and_then(|()| self.writer.flush())
+            .map_err(|e| {
+                self.closed = true;
+                format!("write to controller node failed: {e}")
+            })
+    }
+    fn recv(&mut self, timeout: Duration, buf: &mut Vec<u8>) -> Result<(), String> {
+        if self.closed {
+            return Err("link closed".into());
+        }
+        match self.rx.recv_timeout(timeout) {
+            Ok(b) => {
+                buf.extend_from_slice(&b);
+                while let Ok(more) = self.rx.try_recv() {
+                    buf.extend_from_slice(&more);
+                }
+                Ok(())
+            }
+            Err(RecvTimeoutError::Timeout) => Ok(()),
+            Err(RecvTimeoutError::Disconnected) => {
+                self.closed = true;
+                Err("controller node closed the link".into())
+            }
+        }
+    }
+}
+
+impl Drop for Stream {
+    fn drop(&mut self) {
+        // Closing stdin ends the node; give it a moment, then make sure.
+        self.writer = Box::new(std::io::sink());
+        if let Some(child) = &mut self.child {
+            for _ in 0..50 {
+                if matches!(child.try_wait(), Ok(Some(_))) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
