@@ -208,7 +208,8 @@ impl Injector {
     /// Updates the cut state for simulated time `t` (s).
     pub fn set_time(&mut self, t: f64) {
         self.cut = match self.faults.cut_at {
-            Some(at) if t >= at => self.faults.cut_for.is_none_or(|d| t < at + d),
+            // 1 ns of slack: `k * dt` is not exact in binary.
+            Some(at) if t >= at - 1e-9 => self.faults.cut_for.is_none_or(|d| t < at + d - 1e-9),
             _ => false,
         };
     }

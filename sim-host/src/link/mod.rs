@@ -124,12 +124,12 @@ impl Settings {
         let serial = matches!(spec, LinkSpec::Serial(_));
         Self {
             wire: if serial { Wire::F32 } else { Wire::F64 },
-            retry: Duration::from_millis(5),
+            retry: Duration::from_millis(10),
             step_timeout: Duration::from_millis(if serial { 100 } else { 50 }),
             attempts: 1000,
             dead_ms: 2000.0,
             telemetry_every: if serial { 10 } else { 1 },
-            telemetry_wait: Duration::from_millis(5),
+            telemetry_wait: Duration::from_millis(50),
             watchdog_ms: match spec {
                 LinkSpec::Loopback => 5.0,
                 _ if paced => 5.0,
