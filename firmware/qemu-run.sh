@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Cargo runner: runs an ELF on QEMU mps2-an386 and decodes its defmt log.
+#   -icount shift=0   one guest instruction = 1 ns of virtual time (SysTick: 1 tick per 40)
+#   semihosting       carries the defmt bytes (stdout) and the exit status
+# UART0 goes to TCP port ${FIRMWARE_UART_PORT} when set (the PIL host connects there),
+# otherwise nowhere. Decoding needs `defmt-print` (cargo install defmt-print).
+set -euo pipefail
+elf="$1"
+shift
+if [ -n "${FIRMWARE_UART_PORT:-}" ]; then
+  serial=(-serial "tcp:127.0.0.1:${FIRMWARE_UART_PORT},server=on,wait=on")
+else
+  serial=(-serial null)
+fi
+set +e
+qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
+  "${serial[@]}" -icount shift=0 -semihosting-config enable=on,target=native \
+  -kernel "$elf" "$@" | defmt-print -e "$elf" --no-location
+status=${PIPESTATUS[0]}
+exit "$status"
