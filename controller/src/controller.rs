@@ -27,6 +27,7 @@ use crate::real::Real;
 
 /// One sensor frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Sensors<T> {
     /// Time since capture (s).
     pub t: T,
@@ -66,6 +67,7 @@ pub enum Command {
 
 /// Status of one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Status<T> {
     /// Mission stage.
     pub stage: Stage,
@@ -95,6 +97,7 @@ impl<T: Real> Status<T> {
 
 /// Telemetry of one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Telemetry<T> {
     /// Task vector `X` (measured).
     pub x: [T; 4],
@@ -147,6 +150,7 @@ impl<T: Real> Telemetry<T> {
 
 /// Output of one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Output<T> {
     /// `[tau0, tau1..tau6]` (N m).
     pub torques: [T; 7],

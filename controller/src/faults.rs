@@ -95,6 +95,6 @@ impl defmt::Format for Faults {
 #[cfg(feature = "defmt")]
 impl defmt::Format for FaultCounters {
     fn format(&self, f: defmt::Formatter) {
-        defmt::write!(f, "FaultCounters({=[u32]})", &self.0[..])
+        defmt::write!(f, "FaultCounters({=[?]})", &self.0[..])
     }
 }
