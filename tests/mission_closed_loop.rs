@@ -206,7 +206,11 @@ fn trace_has_the_documented_columns() {
 fn shipped_scenario_files_parse_and_the_default_file_is_the_built_in_default() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim-host/scenarios");
     let default = Scenario::load(&dir.join("paper-default.toml")).unwrap();
-    assert_eq!(default, Scenario::default(), "regenerate with `sim-host scenario --print-default`");
+    assert_eq!(
+        default,
+        Scenario::default(),
+        "regenerate with `sim-host scenario --print-default`"
+    );
     let limited = Scenario::load(&dir.join("torque-limited-100nm.toml")).unwrap();
     assert_eq!(limited.controller.torque_limit, [100.0; 7]);
     // PPC under 100 N m limits still meets every claim (docs/RESULTS.md).
@@ -217,13 +221,19 @@ fn shipped_scenario_files_parse_and_the_default_file_is_the_built_in_default() {
 
 #[test]
 fn a_bad_scenario_file_is_refused_naming_the_key_and_the_line() {
-    let text = Scenario::default().to_toml().replace("mu0 = 0.5", "mu0 = 0.5\nmu_zero = 3");
+    let text = Scenario::default()
+        .to_toml()
+        .replace("mu0 = 0.5", "mu0 = 0.5\nmu_zero = 3");
     let e = Scenario::from_toml(&text).unwrap_err().to_string();
     assert!(e.contains("mu_zero") && e.contains("line"), "{e}");
-    let text = Scenario::default().to_toml().replace("mu0 = 0.5", "mu0 = 0.001");
+    let text = Scenario::default()
+        .to_toml()
+        .replace("mu0 = 0.5", "mu0 = 0.001");
     let e = Scenario::from_toml(&text).unwrap_err().to_string();
     assert!(e.contains("funnel.mu0"), "{e}");
-    let text = Scenario::default().to_toml().replace("carrier_mass = 200.0", "carrier_mass = \"heavy\"");
+    let text = Scenario::default()
+        .to_toml()
+        .replace("carrier_mass = 200.0", "carrier_mass = \"heavy\"");
     let e = Scenario::from_toml(&text).unwrap_err().to_string();
     assert!(e.contains("carrier_mass") && e.contains("line"), "{e}");
 }
