@@ -61,6 +61,27 @@ pub const Y_STAGE_1: f64 = 2.9289;
 /// Plug height at the end of the mission: fully inserted (m).
 pub const Y_END: f64 = 0.3646;
 
+/// The paper's configuration at capture, `q = [0.3 m, 0.3 m, 10, 120, -60, -60, 60, 60, 60 deg]`
+/// (notes Section 4). Its right arm is 1.8 mm off the lock; close it with
+/// [`crate::model::close_from_left`].
+pub fn paper_capture_configuration<T: Real>() -> crate::model::RobotVector<T> {
+    let d = core::f64::consts::PI / 180.0;
+    crate::model::RobotVector::from(
+        [
+            0.3,
+            0.3,
+            10.0 * d,
+            120.0 * d,
+            -60.0 * d,
+            -60.0 * d,
+            60.0 * d,
+            60.0 * d,
+            60.0 * d,
+        ]
+        .map(c::<T>),
+    )
+}
+
 /// Stage at time `t`.
 pub fn stage<T: Real>(t: T) -> Stage {
     if t < c(STAGE_2_START) {

@@ -8,8 +8,6 @@
 //! This formulation shares no code with the controller's reduced model (velocity map,
 //! Schur complement, task space): the tests compare the two.
 
-use std::f64::consts::PI;
-
 use controller::model::closure::{
     close_from_left, lock_jacobian, lock_residual, ChainVector, Elbow, LockVector, ModelError,
 };
@@ -467,21 +465,7 @@ impl Plant {
     }
 }
 
-/// The paper's configuration at capture (notes Section 4).
-pub fn paper_capture_configuration() -> RobotVector<f64> {
-    let d = PI / 180.0;
-    RobotVector::from([
-        0.3,
-        0.3,
-        10.0 * d,
-        120.0 * d,
-        -60.0 * d,
-        -60.0 * d,
-        60.0 * d,
-        60.0 * d,
-        60.0 * d,
-    ])
-}
+pub use controller::mission::paper_capture_configuration;
 
 /// Our choice of pre-capture target velocity `[0.02 m/s, -0.05 m/s, 0.01 rad/s]`.
 pub fn default_target_velocity() -> TargetVector<f64> {
