@@ -109,7 +109,7 @@ impl MessageType {
             Self::ConfigSetBatch => {
                 len >= config_batch_len(1)
                     && len <= config_batch_len(CONFIG_BATCH_MAX)
-                    && (len - 1) % CONFIG_ENTRY_LEN == 0
+                    && (len - 1).is_multiple_of(CONFIG_ENTRY_LEN)
             }
             _ => len == self.max_payload_len(),
         }

@@ -31,7 +31,7 @@ struct Sampler {
 
 impl Endpoint for Sampler {
     fn exchange(&mut self, k: u64, s: &Sensors<f64>) -> Result<Output<f64>, String> {
-        Ok(if k % self.every == 0 {
+        Ok(if k.is_multiple_of(self.every) {
             self.labels.push(format!("mission t={:.3}", s.t));
             measured_step(&mut self.ctrl, s)
         } else {
