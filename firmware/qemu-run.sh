@@ -15,6 +15,6 @@ fi
 set +e
 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
   "${serial[@]}" -icount shift=0 -semihosting-config enable=on,target=native \
-  -kernel "$elf" "$@" | defmt-print -e "$elf" --no-location
+  -kernel "$elf" "$@" | defmt-print -e "$elf" --log-format "{L} {s}"
 status=${PIPESTATUS[0]}
 exit "$status"

@@ -8,13 +8,10 @@
 #![no_std]
 
 pub mod clock;
+pub mod log;
 pub mod panic;
 pub mod stack;
 pub mod uart;
-
-// The global defmt logger: frames go to the host's stdout through semihosting
-// (SYS_WRITE), where `defmt-print` decodes them against the ELF.
-use defmt_semihosting as _;
 
 /// The controller's scalar type (feature `f32`: hardware single precision; default `f64`:
 /// software double precision on this FPU).

@@ -9,7 +9,7 @@
 //! defined nowhere. With fat LTO the handler is only kept if some panic call survives
 //! optimization, so the binary links if and only if no panic path is reachable.
 
-use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use core::sync::atomic::{AtomicU32, Ordering};
 
 /// `k` of the last sensor frame the node answered (kept up to date by the node loop), so
 /// that the safe-state command answers the step that was in progress.
@@ -30,7 +30,7 @@ fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
 #[cfg(not(feature = "no-panic-proof"))]
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    static PANICKING: AtomicBool = AtomicBool::new(false);
+    static PANICKING: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(false);
     cortex_m::interrupt::disable();
     // Safe state first: it must not depend on anything that might have panicked.
     safe_state();

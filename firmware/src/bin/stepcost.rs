@@ -48,6 +48,8 @@ struct Category {
     n: usize,
     stack: Usage,
     faults: Faults,
+    /// Steps whose torques were scaled down to the limits.
+    saturated: u32,
 }
 
 impl Category {
@@ -61,6 +63,7 @@ impl Category {
                 saturated: false,
             },
             faults: Faults::NONE,
+            saturated: 0,
         }
     }
 
@@ -73,6 +76,9 @@ impl Category {
             self.stack = m.stack;
         }
         self.faults |= m.out.status.faults;
+        if m.out.status.saturated() {
+            self.saturated += 1;
+        }
     }
 
     fn values(&self) -> impl Iterator<Item = u32> + '_ {
@@ -99,7 +105,7 @@ impl Category {
         let min = self.values().min().unwrap_or(0);
         let max = self.values().max().unwrap_or(0);
         defmt::println!(
-            "STEPCOST scalar={=str} law={=str} category={=str} n={=u32} min={=u32} median={=u32} max={=u32} stack={=u32}{=str} faults={=u32:#x}",
+            "STEPCOST scalar={=str} law={=str} category={=str} n={=u32} min={=u32} median={=u32} max={=u32} stack={=u32}{=str} faults={=u32:#x} saturated={=u32}",
             SCALAR,
             law,
             self.name,
@@ -109,7 +115,8 @@ impl Category {
             max,
             self.stack.bytes as u32,
             if self.stack.saturated { "+(window)" } else { "" },
-            self.faults.0
+            self.faults.0,
+            self.saturated
         );
     }
 }
