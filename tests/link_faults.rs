@@ -63,8 +63,10 @@ fn one_percent_byte_corruption_still_docks_and_every_loss_is_counted() {
 
 #[test]
 fn a_cut_link_puts_the_controller_in_safe_mode_within_the_watchdog_time() {
-    let mut scenario = Scenario::default();
-    scenario.duration = 8.0;
+    let scenario = Scenario {
+        duration: 8.0,
+        ..Scenario::default()
+    };
     let cut_at = 6.0;
     // Watchdog 5 ms on the node's clock (the simulated time, which the host keeps
     // ticking while nothing reaches the node); never abort.
@@ -134,8 +136,10 @@ fn a_cut_link_puts_the_controller_in_safe_mode_within_the_watchdog_time() {
 
 #[test]
 fn after_a_temporary_cut_the_host_sees_the_watchdog_in_the_next_answers() {
-    let mut scenario = Scenario::default();
-    scenario.duration = 4.0;
+    let scenario = Scenario {
+        duration: 4.0,
+        ..Scenario::default()
+    };
     let mut l = loopback("cut_at=3.0,cut_for=0.1,watchdog_ms=5,dead_ms=0", &scenario);
     let run = fly(&scenario, &mut l, |_, _| {}).unwrap();
     println!("{}", l.report_text());
@@ -156,8 +160,10 @@ fn after_a_temporary_cut_the_host_sees_the_watchdog_in_the_next_answers() {
 
 #[test]
 fn frame_drops_duplicates_and_byte_drops_are_survived_and_counted() {
-    let mut scenario = Scenario::default();
-    scenario.duration = 3.0;
+    let scenario = Scenario {
+        duration: 3.0,
+        ..Scenario::default()
+    };
     let mut l = loopback(
         "frame_drop=0.05,duplicate=0.05,drop=0.001,seed=3",
         &scenario,

@@ -38,7 +38,7 @@ impl Host {
         let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
         let seq = self.enc.next_seq();
         let n = self.enc.encode(m, &mut buf).unwrap();
-        (seq, self.raw(&buf[..n].to_vec()))
+        (seq, self.raw(&buf[..n]))
     }
     fn tick(&mut self, now: u64) -> Vec<Message> {
         self.now = now;
