@@ -38,7 +38,11 @@ fn stdout() -> Option<usize> {
             let fd = unsafe { cortex_m_semihosting::syscall(nr::OPEN, &args) };
             // -1 is failure; 0 is never returned for ":tt" by the hosts we use, and would
             // collide with "not opened": treat it as unavailable too.
-            let fd = if fd == usize::MAX || fd == 0 { NO_STDOUT } else { fd };
+            let fd = if fd == usize::MAX || fd == 0 {
+                NO_STDOUT
+            } else {
+                fd
+            };
             STDOUT.store(fd, Ordering::Relaxed);
             (fd != NO_STDOUT).then_some(fd)
         }

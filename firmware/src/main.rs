@@ -93,8 +93,9 @@ fn main() -> ! {
         }
     };
     defmt::info!(
-        "firmware up: controller node ({=str}) on UART0 at 0x40004000, watchdog {=u64} us",
+        "firmware up: controller node ({=str}, {=u32} bytes of state) on UART0 at 0x40004000, watchdog {=u64} us",
         SCALAR,
+        core::mem::size_of::<Node<Scalar>>() as u32,
         WATCHDOG_US
     );
 

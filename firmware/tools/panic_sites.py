@@ -110,10 +110,19 @@ def main():
             frames.append((fn, path, loc.rsplit(":", 1)[-1]))
         return frames
 
+    crates = {"controller": "controller", "hil_protocol": "hil-protocol", "firmware": "firmware"}
+
     def own(frames):
         for fn, path, line in frames:
-            if path.startswith(root):
+            # Line 0: an outlined library function that merely carries a project file name.
+            if path.startswith(root) and line not in ("0", "?"):
                 return path[len(root):], fn, line
+        # No line information left (merged code): the innermost project function by name.
+        for fn, _, _ in frames:
+            name = fn.lstrip("<")
+            for crate, folder in crates.items():
+                if name.startswith(crate + "::"):
+                    return folder, fn, "?"
         return None
 
     sites = [s for s, _, p in calls if p]
