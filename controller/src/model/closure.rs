@@ -11,8 +11,8 @@ use core::f64::consts::PI;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::kinematics::{
-    angular_jacobian, arm_rates, target_point, target_point_bias, target_point_jacobian, unit,
-    ArmFrame, RobotVector, Side, TargetVector,
+    angular_jacobian, arm_rates, block, segment, target_point, target_point_bias,
+    target_point_jacobian, unit, ArmFrame, RobotVector, Side, TargetVector,
 };
 use super::params::Params;
 use crate::real::{c, wrap_angle, Real};
@@ -109,10 +109,10 @@ pub fn lock_jacobian<T: Real>(
     z: &ChainVector<T>,
     zd: &ChainVector<T>,
 ) -> LockJacobian<T> {
-    let q: RobotVector<T> = z.fixed_rows::<9>(0).into_owned();
-    let qd: RobotVector<T> = zd.fixed_rows::<9>(0).into_owned();
-    let qt: TargetVector<T> = z.fixed_rows::<3>(9).into_owned();
-    let qtd: TargetVector<T> = zd.fixed_rows::<3>(9).into_owned();
+    let q: RobotVector<T> = segment(z, 0);
+    let qd: RobotVector<T> = segment(zd, 0);
+    let qt: TargetVector<T> = segment(z, 9);
+    let qtd: TargetVector<T> = segment(zd, 9);
     let mut jacobian = SMatrix::<T, 6, 12>::zeros();
     let mut bias = LockVector::zeros();
     let sides = [
@@ -230,7 +230,7 @@ pub fn velocity_map<T: Real>(
         .copy_from(&right.point_jacobian(3, &ee));
     jr.fixed_view_mut::<1, 9>(2, 0)
         .copy_from(&angular_jacobian(Side::Right, 3));
-    let j_theta: Matrix3<T> = jr.fixed_columns::<3>(6).into_owned();
+    let j_theta: Matrix3<T> = block(&jr, 0, 6);
     let grip = p.grip_right_offset();
     let mut jtr = Matrix3::<T>::zeros();
     jtr.fixed_view_mut::<2, 3>(0, 0)
@@ -253,8 +253,8 @@ pub fn velocity_map<T: Real>(
 
     // Biases, from the full velocity implied by qL'.
     let zd = g * qld;
-    let qd: RobotVector<T> = zd.fixed_rows::<9>(0).into_owned();
-    let qtd: TargetVector<T> = zd.fixed_rows::<3>(9).into_owned();
+    let qd: RobotVector<T> = segment(&zd, 0);
+    let qtd: TargetVector<T> = segment(&zd, 9);
     let ac = left.point_bias(&arm_rates(&qd, Side::Left), 3, &centre);
     let a_target = Vector3::new(ac.x, ac.y, T::zero());
     let a_grip = target_point_bias(&qt, &qtd, &grip);

@@ -49,6 +49,27 @@ impl Side {
     }
 }
 
+/// Entries `start..start + N` of `v` as an owned vector. Panic-free (out-of-range entries
+/// read as zero), unlike `fixed_rows().into_owned()`, whose iterator path keeps a panic in
+/// the flight binary.
+#[inline]
+pub fn segment<T: Real, const N: usize, const M: usize>(
+    v: &SVector<T, M>,
+    start: usize,
+) -> SVector<T, N> {
+    SVector::from_fn(|i, _| v.get(start + i).copied().unwrap_or_else(T::zero))
+}
+
+/// The `R x C` block of `m` at `(r0, c0)` as an owned matrix (panic-free, see [`segment`]).
+#[inline]
+pub fn block<T: Real, const R: usize, const C: usize, const R2: usize, const C2: usize>(
+    m: &SMatrix<T, R2, C2>,
+    r0: usize,
+    c0: usize,
+) -> SMatrix<T, R, C> {
+    SMatrix::from_fn(|i, j| m.get((r0 + i, c0 + j)).copied().unwrap_or_else(T::zero))
+}
+
 /// Unit vector at angle `a`.
 #[inline]
 pub fn unit<T: Real>(a: T) -> Vector2<T> {
@@ -139,10 +160,15 @@ impl<T: Real> ArmFrame<T> {
                 self.side.first_joint() + i - 1
             }
         };
-        for i in 0..=k {
-            let lever = perp(&(r - self.pivot[i]));
-            jac[(0, col(i))] = lever.x;
-            jac[(1, col(i))] = lever.y;
+        // `get_mut`: the column is computed, and a checked index would keep a panic path.
+        for (i, pivot) in self.pivot.iter().take(k + 1).enumerate() {
+            let lever = perp(&(r - pivot));
+            if let Some(x) = jac.get_mut((0, col(i))) {
+                *x = lever.x;
+            }
+            if let Some(y) = jac.get_mut((1, col(i))) {
+                *y = lever.y;
+            }
         }
         jac
     }
@@ -152,7 +178,11 @@ impl<T: Real> ArmFrame<T> {
     pub fn point_bias(&self, rates: &[T; 4], k: usize, r: &Vector2<T>) -> Vector2<T> {
         let k = k.min(3);
         let mut a = Vector2::zeros();
-        for i in 0..=k {
+        // Body i spans pivot[i] -> pivot[i + 1]; the last one on the path ends at r.
+        for i in 0..4 {
+            if i > k {
+                break;
+            }
             let next = if i == k { *r } else { self.pivot[i + 1] };
             a -= (next - self.pivot[i]) * (rates[i] * rates[i]);
         }

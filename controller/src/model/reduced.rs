@@ -10,7 +10,7 @@ use nalgebra::{Matrix2, Matrix4, SMatrix, Vector4, Vector6};
 
 use super::closure::{velocity_map, IndependentVector, ModelError, VelocityMap};
 use super::dynamics::free_floating;
-use super::kinematics::RobotVector;
+use super::kinematics::{block, segment, RobotVector};
 use super::params::Params;
 use crate::real::Real;
 
@@ -46,9 +46,9 @@ pub fn reduced_model<T: Real>(
     qd: &RobotVector<T>,
 ) -> Result<ReducedModel<T>, ModelError> {
     super::closure::check_finite(qd)?;
-    let qld: IndependentVector<T> = qd.fixed_rows::<6>(0).into_owned();
+    let qld: IndependentVector<T> = segment(qd, 0);
     let map = velocity_map(p, q, &qld)?;
-    let qd_full: RobotVector<T> = map.zd.fixed_rows::<9>(0).into_owned();
+    let qd_full: RobotVector<T> = segment(&map.zd, 0);
     let ff = free_floating(p, q, &qd_full);
     let gr = map.g.fixed_rows::<9>(0);
     let gt = map.g.fixed_rows::<3>(9);
@@ -63,7 +63,7 @@ pub fn reduced_model<T: Real>(
     // tau = [tau0, tau1..tau6] acts on q[2..9].
     let ah: SMatrix<T, 6, 7> = map.g.fixed_rows::<7>(2).transpose();
 
-    let mh11: Matrix2<T> = mh.fixed_view::<2, 2>(0, 0).into_owned();
+    let mh11: Matrix2<T> = block(&mh, 0, 0);
     let k = mh.fixed_view::<4, 2>(2, 0) * mh11.try_inverse().ok_or(ModelError::Singular)?;
     let mc = mh.fixed_view::<4, 4>(2, 2) - k * mh.fixed_view::<2, 4>(0, 2);
     let bc = bh.fixed_rows::<4>(2) - k * bh.fixed_rows::<2>(0);

@@ -8,7 +8,7 @@
 use nalgebra::{Matrix4, Vector2, Vector4};
 
 use super::closure::ModelError;
-use super::kinematics::{arm_rates, ArmFrame, RobotVector, Side};
+use super::kinematics::{arm_rates, block, segment, ArmFrame, RobotVector, Side};
 use super::params::Params;
 use super::reduced::{ReducedModel, ReducedVector};
 use crate::real::{c, Real};
@@ -101,13 +101,16 @@ pub fn task_model<T: Real>(
     reduced: &ReducedModel<T>,
 ) -> Result<TaskModel<T>, ModelError> {
     let (jacobian, jacobian_bias) = task_jacobian(p, q, qd);
-    let sin2 = jacobian.determinant() / (p.links[0].length * p.links[1].length);
+    // det JBt is that of its lower-right 3x3 block (the first row is e1): a closed formula,
+    // where a 4x4 determinant would go through LU.
+    let sin2 = block::<T, 3, 3, 4, 4>(&jacobian, 1, 1).determinant()
+        / (p.links[0].length * p.links[1].length);
     if !(sin2.abs() > c::<T>(TASK_SINGULAR_SIN)) {
         return Err(ModelError::Singular);
     }
     let jacobian_inv = jacobian.try_inverse().ok_or(ModelError::Singular)?;
     let jinv_t = jacobian_inv.transpose();
-    let qcd: ReducedVector<T> = qd.fixed_rows::<4>(2).into_owned();
+    let qcd: ReducedVector<T> = segment(qd, 2);
     Ok(TaskModel {
         x: task_vector(p, q),
         xd: jacobian * qcd,
