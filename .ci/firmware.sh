@@ -72,6 +72,21 @@ for scalar in f64 f32; do
   fi
 done
 
+# The harness binary (Controller::step over every category, the closure solver, logger,
+# clock, stack painting) has no panic path left: its proof must link, strictly.
+for scalar in f64 f32; do
+  features=no-panic-proof
+  [ "$scalar" = f32 ] && features=f32,no-panic-proof
+  echo "== no-panic proof ($scalar), stepcost (controller step + harness): must link"
+  if build proof "$features" --bin stepcost 2>"$OUT/proof-stepcost-$scalar.log"; then
+    echo "PROVEN ($scalar): stepcost links: Controller::step has no reachable panic path"
+  else
+    grep "undefined symbol" "$OUT/proof-stepcost-$scalar.log" || cat "$OUT/proof-stepcost-$scalar.log"
+    echo "FAIL: a panic path is reachable from Controller::step or the harness"
+    status=1
+  fi
+done
+
 # --- 3. The proof's self-test: a deliberate panic path must fail the link ---------------
 echo "== proof self-test: prove-panic-detection must FAIL to link"
 if build detect no-panic-proof,prove-panic-detection --bin firmware 2>"$OUT/detect.log"; then

@@ -45,11 +45,19 @@ pub fn elapsed(from: u32, to: u32) -> u32 {
 
 /// Monotonic microseconds since [`start`] (needs `wrap_interrupt`).
 pub fn now_us() -> u64 {
-    // Re-read until no wrap was counted in between, so the two halves belong together.
     loop {
         let w = WRAPS.load(Ordering::Acquire);
         let t = ticks();
+        // The counter may have wrapped after `t`'s reload but before the SysTick handler
+        // ran (pending): a small `t` with the exception pending belongs to the next wrap.
+        let pending = cortex_m::peripheral::SCB::is_pendst_pending();
+        // Re-read until no wrap was counted in between, so the two halves belong together.
         if WRAPS.load(Ordering::Acquire) == w {
+            let w = if pending && t < RELOAD / 2 {
+                w.wrapping_add(1)
+            } else {
+                w
+            };
             let total = (u64::from(w) << 24) | u64::from(t);
             return total / u64::from(crate::CORE_HZ / 1_000_000);
         }
