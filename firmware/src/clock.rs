@@ -4,29 +4,20 @@
 //! the counter moves by one every 40 instructions, deterministically: differences of
 //! [`ticks`] count instructions with a resolution of 40.
 
-use core::sync::atomic::{AtomicU32, Ordering};
-
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 
 /// Full 24-bit range.
 const RELOAD: u32 = 0x00FF_FFFF;
 
-static WRAPS: AtomicU32 = AtomicU32::new(0);
-
-/// Starts SysTick free-running over its full range. With `wrap_interrupt`, the SysTick
-/// exception counts wrap-arounds so that [`now_us`] is a 64-bit monotonic clock; without
-/// it no interrupt ever runs (the step-cost harness: nothing but the step is counted).
-pub fn start(mut syst: SYST, wrap_interrupt: bool) {
+/// Starts SysTick free-running over its full range, its interrupt off (nothing but the
+/// code under measurement runs between two readings).
+pub fn start(mut syst: SYST) {
     syst.disable_counter();
     syst.set_clock_source(SystClkSource::Core);
     syst.set_reload(RELOAD);
     syst.clear_current();
-    if wrap_interrupt {
-        syst.enable_interrupt();
-    } else {
-        syst.disable_interrupt();
-    }
+    syst.disable_interrupt();
     syst.enable_counter();
 }
 
@@ -43,28 +34,36 @@ pub fn elapsed(from: u32, to: u32) -> u32 {
     to.wrapping_sub(from) & RELOAD
 }
 
-/// Monotonic microseconds since [`start`] (needs `wrap_interrupt`).
-pub fn now_us() -> u64 {
-    loop {
-        let w = WRAPS.load(Ordering::Acquire);
-        let t = ticks();
-        // The counter may have wrapped after `t`'s reload but before the SysTick handler
-        // ran (pending): a small `t` with the exception pending belongs to the next wrap.
-        let pending = cortex_m::peripheral::SCB::is_pendst_pending();
-        // Re-read until no wrap was counted in between, so the two halves belong together.
-        if WRAPS.load(Ordering::Acquire) == w {
-            let w = if pending && t < RELOAD / 2 {
-                w.wrapping_add(1)
-            } else {
-                w
-            };
-            let total = (u64::from(w) << 24) | u64::from(t);
-            return total / u64::from(crate::CORE_HZ / 1_000_000);
+/// A 64-bit monotonic clock extended in software from the 24-bit counter: each reading
+/// adds the ticks elapsed since the previous one (modulo 2^24). No interrupt involved, so
+/// no race between a wrap and its handler; the only condition is to read it at least once
+/// per 2^24 ticks (0.67 s), which the node loop does thousands of times more often.
+#[derive(Debug)]
+pub struct Monotonic {
+    last: u32,
+    total: u64,
+}
+
+impl Monotonic {
+    /// Starts counting from the counter's current value.
+    pub fn new() -> Self {
+        Self {
+            last: ticks(),
+            total: 0,
         }
+    }
+
+    /// Microseconds since [`Monotonic::new`].
+    pub fn now_us(&mut self) -> u64 {
+        let t = ticks();
+        self.total += u64::from(elapsed(self.last, t));
+        self.last = t;
+        self.total / u64::from(crate::CORE_HZ / 1_000_000)
     }
 }
 
-#[cortex_m_rt::exception]
-fn SysTick() {
-    WRAPS.fetch_add(1, Ordering::AcqRel);
+impl Default for Monotonic {
+    fn default() -> Self {
+        Self::new()
+    }
 }

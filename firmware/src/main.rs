@@ -4,7 +4,7 @@
 //! Data path: UART0 RX byte -> `Node::on_bytes` (COBS/CRC decoder, sensor frame ->
 //! `Controller::step`, config upload, mode commands) -> answer frames -> UART0 TX. Between
 //! bytes `Node::tick` runs the sensor watchdog and the heartbeats. The clock is SysTick
-//! (virtual time under QEMU -icount). Logging: defmt over semihosting.
+//! (extended to 64 bits in software; virtual time under QEMU -icount). Logging: defmt over semihosting.
 #![no_std]
 #![no_main]
 
@@ -74,7 +74,8 @@ fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else {
         exit(2)
     };
-    clock::start(cp.SYST, true);
+    clock::start(cp.SYST);
+    let mut clock_us = clock::Monotonic::new();
     let Some(mut uart) = Uart::take() else {
         exit(2)
     };
@@ -101,7 +102,7 @@ fn main() -> ! {
 
     let mut cost = CostStats::default();
     loop {
-        let now = clock::now_us();
+        let now = clock_us.now_us();
         let Some(b) = uart.try_read() else {
             node.tick(now, &mut |bytes: &[u8]| uart.write_all(bytes));
             continue;

@@ -379,7 +379,7 @@ fn main() -> ! {
         exit(2)
     };
     // No interrupts: nothing but the step runs between the counter reads.
-    clock::start(cp.SYST, false);
+    clock::start(cp.SYST);
     let overhead = counter_overhead();
     defmt::println!(
         "STEPCOST-SETUP scalar={=str} instructions_per_tick={=u32} overhead_ticks={=u32} stack_window={=u32}",
