@@ -32,7 +32,7 @@ const _: () = assert!(MAX_RAW_FRAME_LEN <= 254);
 /// CRC, one COBS overhead byte and the delimiter. Exact for every frame of
 /// this protocol (raw frames never exceed 254 bytes).
 pub const fn wire_len(payload_len: usize) -> usize {
-    corncobs::max_encoded_len(FRAME_OVERHEAD + payload_len)
+    crate::cobs::max_encoded_len(FRAME_OVERHEAD + payload_len)
 }
 
 /// CRC-32C (Castagnoli): poly 0x1EDC6F41, init 0xFFFFFFFF, refin/refout true,
@@ -100,8 +100,7 @@ pub fn encode_frame(msg: &Message, seq: u16, out: &mut [u8]) -> Result<usize, En
     let frame = raw
         .get(..body_len + CRC_LEN)
         .ok_or(EncodeError::BufferTooSmall { needed })?;
-    // `out` holds at least max_encoded_len(frame.len()), the precondition of encode_buf.
-    Ok(corncobs::encode_buf(frame, out))
+    crate::cobs::encode(frame, out).ok_or(EncodeError::BufferTooSmall { needed })
 }
 
 /// Decodes one frame given its COBS bytes *without* the delimiter. The
@@ -110,7 +109,7 @@ pub fn encode_frame(msg: &Message, seq: u16, out: &mut [u8]) -> Result<usize, En
 /// Checks, in order: COBS, minimum length, CRC, header length field, protocol
 /// version (not for Hello/HelloAck), type, payload length, field values.
 pub fn decode_frame(encoded: &mut [u8]) -> Result<(Header, Message), DecodeError> {
-    let n = corncobs::decode_in_place(encoded).map_err(|_| DecodeError::Cobs)?;
+    let n = crate::cobs::decode_in_place(encoded).map_err(|_| DecodeError::Cobs)?;
     let raw = encoded.get(..n).ok_or(DecodeError::Cobs)?;
     if n < FRAME_OVERHEAD {
         return Err(DecodeError::TooShort { len: n });

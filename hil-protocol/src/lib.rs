@@ -26,6 +26,7 @@
 
 pub mod budget;
 pub mod capture;
+pub mod cobs;
 pub mod decoder;
 mod error;
 pub mod frame;
