@@ -5,11 +5,9 @@
 # qemu-system-arm). Installs `defmt-print` (host decoder of the defmt log) if missing.
 #
 # No-panic proof: `--features no-panic-proof` makes the panic handler call an undefined
-# symbol, so the flight binary links only if no panic path survives optimization. While
-# panic paths remain in code outside firmware/ (listed with their call chains in
-# firmware/panic-allowlist.txt), the proof cannot link: this script then lists every
-# remaining path and fails if any is new or inside firmware/. FIRMWARE_STRICT_NO_PANIC=1
-# makes a failed proof link fatal (set it once hil-protocol's COBS fix is committed).
+# symbol, so the flight binary links only if no panic path survives optimization. A failed
+# proof fails CI and lists every remaining path, attributed to project source
+# (tools/panic_sites.py). The self-test checks that a deliberate panic path is caught.
 set -euo pipefail
 cd "$(dirname "$0")/../firmware"
 export RUSTC_BOOTSTRAP=1
@@ -62,13 +60,8 @@ for scalar in f64 f32; do
     grep -m1 -o "undefined symbol: firmware_panic_is_unreachable" "$OUT/proof-$scalar.log" ||
       { cat "$OUT/proof-$scalar.log"; echo "FAIL: proof build broke for another reason"; exit 1; }
     echo "NOT PROVEN ($scalar): panic paths remain; each, attributed to project source:"
-    if proof_sites "$features" --allow panic-allowlist.txt | sort | uniq -c; then
-      echo "  all of them known and outside firmware/ (firmware/panic-allowlist.txt)"
-      [ "${FIRMWARE_STRICT_NO_PANIC:-0}" = 1 ] && status=1
-    else
-      echo "FAIL: new panic path(s), see NOT ALLOWED above"
-      status=1
-    fi
+    proof_sites "$features" | sort | uniq -c || true
+    status=1
   fi
 done
 

@@ -15,4 +15,8 @@ if [ ${#need[@]} -gt 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
 fi
+# The host-side decoder of the firmware's defmt log.
+if ! command -v defmt-print >/dev/null; then
+  cargo install defmt-print --locked --version 1.2.0 --quiet
+fi
 /usr/bin/rustc --version

@@ -140,6 +140,8 @@ pub struct Node<T: Real> {
     next_heartbeat: Option<Clock>,
     rejected_seen: u32,
     counters: NodeCounters,
+    /// Cost of the last step as measured by the platform (instructions or cycles).
+    step_cost: u32,
 }
 
 fn to_f64<T: Real>(v: T) -> f64 {
@@ -180,7 +182,14 @@ impl<T: Real> Node<T> {
             next_heartbeat: None,
             rejected_seen: 0,
             counters: NodeCounters::default(),
+            step_cost: 0,
         })
+    }
+
+    /// Records the cost of the last controller step as the platform measured it
+    /// (instructions or cycles); the next Telemetry frame carries it as `step_cost`.
+    pub fn set_step_cost(&mut self, cost: u32) {
+        self.step_cost = cost;
     }
 
     /// The controller.
@@ -577,7 +586,7 @@ impl<T: Real> Node<T> {
             xc: t.xc.map(to_f32),
             fe: to_f32(t.fe),
             fd: to_f32(t.fd),
-            step_cost: 0,
+            step_cost: self.step_cost,
         };
         inc(&mut self.counters.telemetry_sent);
         self.send(&Message::Telemetry(tel), out);

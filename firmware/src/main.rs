@@ -120,10 +120,9 @@ fn main() -> ! {
             let k = after.unwrap_or(0);
             LAST_K.store(k, core::sync::atomic::Ordering::Release);
             cost.record(clock::elapsed(t0, t1).saturating_mul(INSTRUCTIONS_PER_TICK));
-            // INTEGRATION POINT (telemetry step_cost): `Node` fills Telemetry.step_cost
-            // with 0 and has no way to be told the cost; once it takes one (e.g. a
-            // `set_step_cost(u32)` used by the next Telemetry frame), pass `cost.last`
-            // here. Until then the cost is only in this log.
+            // The next Telemetry frame carries this cost (of step k, frame handling
+            // included): telemetry k + 1 reports step k.
+            node.set_step_cost(cost.last);
             if cost.n % COST_LOG_EVERY == 0 {
                 defmt::info!(
                     "node steps {=u32} (k {=u32}): step+link instructions last {=u32} min {=u32} max {=u32}",

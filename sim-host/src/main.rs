@@ -70,7 +70,7 @@ struct FlyArgs {
     /// Exit with status 1 when a claim of the paper fails.
     #[arg(long)]
     check: bool,
-    /// Where the controller runs: inproc, loopback, pipe, tcp:HOST:PORT, serial:PATH.
+    /// Where the controller runs: inproc, loopback, pipe, tcp:HOST:PORT, serial:PATH, qemu:ELF (processor in the loop).
     #[arg(long, default_value = "inproc")]
     link: sim_host::link::LinkSpec,
     /// Record the raw bytes of both link directions (see docs/PROTOCOL.md).
@@ -187,6 +187,11 @@ fn fly(which: Which, args: &FlyArgs) -> Result<bool, String> {
         Which::Both => &[LawKind::Ppc, LawKind::Pd],
     };
     let mut runs: Vec<Finished> = Vec::new();
+    if let Some(parent) = args.record_link.as_ref().and_then(|p| p.parent()) {
+        if !parent.as_os_str().is_empty() {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        }
+    }
     let options = sim_host::link::LinkOptions {
         spec: args.link.clone(),
         record: args.record_link.clone(),

@@ -140,6 +140,9 @@ fn answer_of<T: WireFloat + Into<f64>>(a: &ActuatorCommand<T>) -> Answer {
 
 /// The host end of a link over transport `T`.
 pub struct HostLink<T: Transport> {
+    /// Nonzero `step_cost` values reported in Telemetry (the node's measured cost of a
+    /// controller step, e.g. instructions on the firmware), in arrival order.
+    step_costs: Vec<u32>,
     name: String,
     transport: T,
     settings: Settings,
@@ -209,6 +212,7 @@ impl<T: Transport> HostLink<T> {
             stats: Stats::default(),
             node_heartbeat: None,
             node_rejected: 0,
+            step_costs: Vec::new(),
             loss_signal: false,
             answer: None,
             telemetry: None,
@@ -313,6 +317,9 @@ impl<T: Transport> HostLink<T> {
             Message::ActuatorCommandF32(a) => self.on_answer(answer_of(&a)),
             Message::Telemetry(t) => {
                 inc(&mut self.stats.telemetry_received);
+                if t.step_cost > 0 {
+                    self.step_costs.push(t.step_cost);
+                }
                 if self.telemetry.is_none_or(|old| t.k >= old.k) {
                     self.telemetry = Some(t);
                 }
@@ -348,7 +355,7 @@ impl<T: Transport> HostLink<T> {
     fn await_reply(
         &mut self,
         ty: MessageType,
-        seq: u16,
+        seqs: &[u16],
         wait: Duration,
     ) -> Result<Option<Message>, String> {
         let until = Instant::now() + wait;
@@ -356,8 +363,8 @@ impl<T: Transport> HostLink<T> {
         loop {
             if let Some(i) = self.setup_msgs.iter().position(|(_, m)| match m {
                 Message::HelloAck(_) => ty == MessageType::Hello,
-                Message::ConfigAck(a) => a.ref_type == ty as u8 && a.ref_seq == seq,
-                Message::Nack(n) => n.ref_type == ty as u8 && n.ref_seq == seq,
+                Message::ConfigAck(a) => a.ref_type == ty as u8 && seqs.contains(&a.ref_seq),
+                Message::Nack(n) => n.ref_type == ty as u8 && seqs.contains(&n.ref_seq),
                 _ => false,
             }) {
                 return Ok(Some(self.setup_msgs.remove(i).1));
@@ -383,10 +390,14 @@ impl<T: Transport> HostLink<T> {
         let ty = msg.msg_type();
         let until = Instant::now() + self.settings.setup_timeout;
         let mut attempts = 0u32;
+        // Every copy sent: on a link slower than the retry period the answer to an earlier
+        // copy arrives after the next one went out, and answers it as well (the request
+        // is idempotent).
+        let mut seqs: Vec<u16> = Vec::new();
         loop {
             attempts += 1;
-            let seq = self.send(msg)?;
-            if let Some(reply) = self.await_reply(ty, seq, self.settings.retry)? {
+            seqs.push(self.send(msg)?);
+            if let Some(reply) = self.await_reply(ty, &seqs, self.settings.retry)? {
                 return Ok(reply);
             }
             if Instant::now() >= until || attempts >= self.settings.setup_attempts {
@@ -754,6 +765,17 @@ impl<T: Transport> HostLink<T> {
                 .map(|k| format!(", first at step {k}"))
                 .unwrap_or_default()
         );
+        if !self.step_costs.is_empty() {
+            let mut c = self.step_costs.clone();
+            c.sort_unstable();
+            r += &format!(
+                "  controller step cost (node-measured, from {} telemetry frames): min {}, median {}, max {}\n",
+                c.len(),
+                c[0],
+                c[c.len() / 2],
+                c[c.len() - 1]
+            );
+        }
         let f = self.injector.faults();
         if f.any() {
             r += &format!("  injected ({}):\n", f.describe());

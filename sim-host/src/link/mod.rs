@@ -30,6 +30,8 @@ pub enum LinkSpec {
     Tcp(String),
     /// A serial device.
     Serial(PathBuf),
+    /// Processor in the loop: the firmware ELF under QEMU, over its emulated UART.
+    Qemu(PathBuf),
 }
 
 impl std::str::FromStr for LinkSpec {
@@ -44,9 +46,11 @@ impl std::str::FromStr for LinkSpec {
                     Ok(LinkSpec::Tcp(addr.to_owned()))
                 } else if let Some(path) = s.strip_prefix("serial:") {
                     Ok(LinkSpec::Serial(PathBuf::from(path)))
+                } else if let Some(path) = s.strip_prefix("qemu:") {
+                    Ok(LinkSpec::Qemu(PathBuf::from(path)))
                 } else {
                     Err(format!(
-                        "--link `{s}`: expected inproc, loopback, pipe, tcp:HOST:PORT or serial:PATH"
+                        "--link `{s}`: expected inproc, loopback, pipe, tcp:HOST:PORT, serial:PATH or qemu:ELF"
                     ))
                 }
             }
@@ -121,11 +125,20 @@ pub struct Settings {
 impl Settings {
     /// Defaults for a transport and timing mode.
     pub fn defaults(spec: &LinkSpec, paced: bool) -> Self {
-        let serial = matches!(spec, LinkSpec::Serial(_));
+        // A UART (real or emulated): the f32 wire fits its budget, telemetry decimated.
+        let serial = matches!(spec, LinkSpec::Serial(_) | LinkSpec::Qemu(_));
+        let qemu = matches!(spec, LinkSpec::Qemu(_));
         Self {
             wire: if serial { Wire::F32 } else { Wire::F64 },
-            retry: Duration::from_millis(10),
-            step_timeout: Duration::from_millis(if serial { 100 } else { 50 }),
+            // An emulated processor answers in milliseconds of wall time, not microseconds.
+            retry: Duration::from_millis(if qemu { 200 } else { 10 }),
+            step_timeout: Duration::from_millis(if qemu {
+                1000
+            } else if serial {
+                100
+            } else {
+                50
+            }),
             attempts: 1000,
             dead_ms: 2000.0,
             telemetry_every: if serial { 10 } else { 1 },
@@ -300,6 +313,17 @@ pub fn open_stream(
         LinkSpec::Serial(path) => (
             format!("serial:{}", path.display()),
             Stream::serial(path, settings.baud)?,
+        ),
+        LinkSpec::Qemu(elf) => (
+            format!("qemu:{}", elf.display()),
+            Stream::qemu(
+                elf,
+                options
+                    .record
+                    .as_ref()
+                    .map(|r| r.with_extension("defmt"))
+                    .as_deref(),
+            )?,
         ),
         other => return Err(format!("--link {other:?} is not a byte stream")),
     };

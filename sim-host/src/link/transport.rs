@@ -145,6 +145,85 @@ impl Stream {
         })
     }
 
+    /// Processor in the loop: starts QEMU (`mps2-an386`, Cortex-M4, `-icount shift=0`) with
+    /// the firmware `elf`, its UART0 served on a free loopback TCP port, and connects to
+    /// it. QEMU's semihosting output (the firmware's defmt log) goes to `log` when given,
+    /// else it is discarded.
+    pub fn qemu(elf: &std::path::Path, log: Option<&std::path::Path>) -> Result<Self, String> {
+        if !elf.is_file() {
+            return Err(format!(
+                "qemu: firmware {} not found (build it: firmware/README.md)",
+                elf.display()
+            ));
+        }
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map_err(|e| format!("qemu: no free port: {e}"))?
+            .port();
+        let stdout = match log {
+            Some(p) => {
+                Stdio::from(std::fs::File::create(p).map_err(|e| format!("{}: {e}", p.display()))?)
+            }
+            None => Stdio::null(),
+        };
+        let child = Command::new("qemu-system-arm")
+            .args([
+                "-cpu",
+                "cortex-m4",
+                "-machine",
+                "mps2-an386",
+                "-display",
+                "none",
+                "-monitor",
+                "none",
+            ])
+            .args([
+                "-serial",
+                &format!("tcp:127.0.0.1:{port},server=on,wait=on"),
+            ])
+            .args([
+                "-icount",
+                "shift=0",
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-kernel",
+            ])
+            .arg(elf)
+            .stdin(Stdio::null())
+            .stdout(stdout)
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| {
+                format!("cannot start qemu-system-arm (.ci/setup-embedded.sh installs it): {e}")
+            })?;
+        let mut child = Some(child);
+        // QEMU listens once it has set the machine up: retry for a few seconds.
+        let addr = format!("127.0.0.1:{port}");
+        for _ in 0..200 {
+            if let Ok(s) = std::net::TcpStream::connect(&addr) {
+                let _ = s.set_nodelay(true);
+                let r = s.try_clone().map_err(|e| e.to_string())?;
+                return Ok(Self {
+                    writer: Box::new(s),
+                    rx: reader_thread(r),
+                    child: child.take(),
+                    closed: false,
+                });
+            }
+            if let Some(Ok(Some(status))) = child.as_mut().map(Child::try_wait) {
+                return Err(format!("qemu exited before serving its UART: {status}"));
+            }
+            std::thread::sleep(Duration::from_millis(25));
+        }
+        if let Some(mut c) = child {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        Err(format!(
+            "qemu: its UART never accepted a connection on {addr}"
+        ))
+    }
+
     /// Opens a serial device (put in raw mode with `stty` when available).
     pub fn serial(path: &std::path::Path, baud: u32) -> Result<Self, String> {
         configure_serial(path, baud);
