@@ -237,3 +237,21 @@ fn a_bad_scenario_file_is_refused_naming_the_key_and_the_line() {
     let e = Scenario::from_toml(&text).unwrap_err().to_string();
     assert!(e.contains("carrier_mass") && e.contains("line"), "{e}");
 }
+
+#[test]
+fn the_single_precision_controller_meets_every_claim_too() {
+    // IEEE single precision: the arithmetic of the Cortex-M4F's FPU.
+    let scenario = Scenario::default();
+    let mut ep = sim_host::closed_loop::InProcessF32::new(&scenario.controller).unwrap();
+    let record = fly(&scenario, &mut ep, |_, _| {}).unwrap();
+    let s = summarize(&scenario, "ppc-f32", &record);
+    assert!(s.all_pass(), "{}", s.table());
+    let (_, f64_run) = run(&scenario);
+    // Same mission to well within the claims; the f32 rounding floor (~1e-7 m) shows.
+    assert!((claim(&s, "plug position") - claim(&f64_run, "plug position")).abs() < 1e-5);
+    assert!(record
+        .rows
+        .iter()
+        .zip(&run(&scenario).0.rows)
+        .any(|(a, b)| a.tau != b.tau));
+}

@@ -30,6 +30,70 @@ impl Endpoint for InProcess {
     }
 }
 
+/// The controller in this process in single precision (the Cortex-M4F's FPU arithmetic):
+/// sensors rounded to `f32`, the configuration converted, outputs widened back.
+#[derive(Debug)]
+pub struct InProcessF32(pub controller::Controller<f32>);
+
+impl InProcessF32 {
+    /// The `f32` controller of a configuration.
+    pub fn new(cfg: &controller::Config<f64>) -> Result<Self, String> {
+        Ok(Self(
+            controller::Controller::new(config_f32(cfg)?).map_err(|e| e.to_string())?,
+        ))
+    }
+}
+
+/// Converts a configuration to `f32` through the configuration key table (every scalar).
+pub fn config_f32(cfg: &controller::Config<f64>) -> Result<controller::Config<f32>, String> {
+    use controller::config_keys::{get, set, KEYS};
+    let mut out = controller::Config::<f32>::paper();
+    for key in KEYS {
+        let v = get(cfg, key).ok_or_else(|| format!("config key {key} missing"))?;
+        set(&mut out, key, v).map_err(|e| format!("config key {key}: {e:?}"))?;
+    }
+    Ok(out)
+}
+
+impl Endpoint for InProcessF32 {
+    fn exchange(&mut self, _k: u64, s: &Sensors<f64>) -> Result<Output<f64>, String> {
+        let o = self.0.step(&Sensors {
+            t: s.t as f32,
+            q: s.q.map(|v| v as f32),
+            qd: s.qd.map(|v| v as f32),
+            fe: s.fe as f32,
+        });
+        let w = |a: [f32; 4]| a.map(f64::from);
+        let t = &o.telemetry;
+        Ok(Output {
+            torques: o.torques.map(f64::from),
+            status: controller::Status {
+                stage: o.status.stage,
+                mode: o.status.mode,
+                funnel_margin: f64::from(o.status.funnel_margin),
+                saturation: f64::from(o.status.saturation),
+                faults: o.status.faults,
+                latched: o.status.latched,
+            },
+            telemetry: controller::Telemetry {
+                x: w(t.x),
+                x_d: w(t.x_d),
+                x_plan: w(t.x_plan),
+                xc: w(t.xc),
+                e: w(t.e),
+                e_d: w(t.e_d),
+                mu: f64::from(t.mu),
+                s: w(t.s),
+                w_norm: f64::from(t.w_norm),
+                rho: w(t.rho),
+                fe: f64::from(t.fe),
+                fd: f64::from(t.fd),
+                tau_x: w(t.tau_x),
+            },
+        })
+    }
+}
+
 /// Why a run stopped early.
 #[derive(Debug)]
 pub enum RunError {

@@ -82,6 +82,9 @@ struct FlyArgs {
     /// Paced real time (1 ms per step) instead of lockstep.
     #[arg(long)]
     paced: bool,
+    /// Run the in-process controller in single precision (the Cortex-M4F FPU's arithmetic).
+    #[arg(long)]
+    f32: bool,
 }
 
 impl FlyArgs {
@@ -202,9 +205,22 @@ fn fly(which: Which, args: &FlyArgs) -> Result<bool, String> {
         let mut flown = scenario.clone();
         flown.controller.law = law;
         let mut link = sim_host::link::open(&options, &flown)?;
-        let endpoint = link
-            .as_mut()
-            .map(|l| l.as_mut() as &mut dyn sim_host::closed_loop::Endpoint);
+        let mut single = if args.f32 {
+            if link.is_some() {
+                return Err(
+                    "--f32 is for the in-process controller (a node's precision is its build's)"
+                        .into(),
+                );
+            }
+            Some(sim_host::closed_loop::InProcessF32::new(&flown.controller)?)
+        } else {
+            None
+        };
+        let endpoint = match (link.as_mut(), single.as_mut()) {
+            (Some(l), _) => Some(l.as_mut() as &mut dyn sim_host::closed_loop::Endpoint),
+            (None, Some(s)) => Some(s as &mut dyn sim_host::closed_loop::Endpoint),
+            (None, None) => None,
+        };
         let run = fly_law(&scenario, law, endpoint, args.quiet)?;
         if let Some(l) = &link {
             println!("{}", l.report());
