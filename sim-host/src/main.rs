@@ -221,7 +221,10 @@ fn fly(which: Which, args: &FlyArgs) -> Result<bool, String> {
             (None, Some(s)) => Some(s as &mut dyn sim_host::closed_loop::Endpoint),
             (None, None) => None,
         };
-        let run = fly_law(&scenario, law, endpoint, args.quiet)?;
+        let mut run = fly_law(&scenario, law, endpoint, args.quiet)?;
+        if let Some(l) = &link {
+            run.summary.step_cost = sim_host::summary::StepCost::of(&l.step_costs());
+        }
         if let Some(l) = &link {
             println!("{}", l.report());
         }

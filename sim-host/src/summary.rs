@@ -98,6 +98,35 @@ pub struct Summary {
     pub claims: Vec<Claim>,
     /// What the capture did.
     pub capture: crate::plant::CaptureReport,
+    /// The controller's per-step cost as its node measured it (processor in the loop).
+    pub step_cost: Option<StepCost>,
+}
+
+/// Per-step cost reported by the controller node (instructions on the firmware).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct StepCost {
+    /// Telemetry frames that carried a cost.
+    pub samples: usize,
+    /// Smallest.
+    pub min: u32,
+    /// Median.
+    pub median: u32,
+    /// Largest.
+    pub max: u32,
+}
+
+impl StepCost {
+    /// Statistics of the reported costs; `None` when there are none.
+    pub fn of(costs: &[u32]) -> Option<Self> {
+        let mut c = costs.to_vec();
+        c.sort_unstable();
+        Some(Self {
+            samples: c.len(),
+            min: *c.first()?,
+            median: *c.get(c.len() / 2)?,
+            max: *c.last()?,
+        })
+    }
 }
 
 fn accuracy(rows: &[TraceRow], from: f64, to: f64) -> Option<Accuracy> {
@@ -250,6 +279,7 @@ pub fn summarize(
         },
         claims,
         capture: run.capture,
+        step_cost: None,
     }
 }
 

@@ -879,6 +879,10 @@ impl<T: Transport> Endpoint for HostLink<T> {
 }
 
 impl<T: Transport> super::Link for HostLink<T> {
+    fn step_costs(&self) -> Vec<u32> {
+        self.step_costs.clone()
+    }
+
     fn report(&self) -> String {
         self.report_text()
     }

@@ -84,6 +84,11 @@ pub struct LinkOptions {
 pub trait Link: Endpoint {
     /// A human-readable report of the link (frames, errors, injected faults).
     fn report(&self) -> String;
+    /// The controller step costs the node measured and sent in telemetry (instructions on
+    /// the firmware); empty when the node does not measure.
+    fn step_costs(&self) -> Vec<u32> {
+        Vec::new()
+    }
 }
 
 /// Link tuning (defaults per transport; overridable through `--inject`).
