@@ -198,13 +198,19 @@ pub fn fly(
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
         }
-        rows.push(TraceRow::new(
+        let mut row = TraceRow::new(
             t,
             &plant,
             task_vector(&config.params, &q).into(),
             contact.force,
             &out,
-        ));
+        );
+        // The plan is the host's to know: over a link the controller's telemetry is
+        // decimated and held, and would lag the ramp.
+        let plan = controller::mission::reference(&scenario.controller.mission, t);
+        row.xd = plan.x;
+        row.fd = plan.force;
+        rows.push(row);
         if k < steps {
             plant.step(&out.torques).map_err(RunError::Plant)?;
         }
