@@ -11,18 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 /// The capture configuration, closed, with a small motion.
 fn state() -> (RobotVector<f64>, RobotVector<f64>) {
-    let d = std::f64::consts::PI / 180.0;
-    let q0 = RobotVector::from([
-        0.3,
-        0.3,
-        10.0 * d,
-        120.0 * d,
-        -60.0 * d,
-        -60.0 * d,
-        60.0 * d,
-        60.0 * d,
-        60.0 * d,
-    ]);
+    let q0 = controller::mission::paper_capture_configuration();
     let p = controller::model::Params::<f64>::paper();
     let (q, _) = close_from_left(&p, &q0, Elbow::of(&q0)).unwrap();
     let qd = RobotVector::from([0.01, -0.02, 0.001, 0.01, -0.02, 0.01, 0.0, 0.0, 0.0]);

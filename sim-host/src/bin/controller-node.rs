@@ -5,9 +5,9 @@
 //! `--tcp-listen ADDR` (one host at a time; the node survives disconnects, its watchdog
 //! trips meanwhile) or `--serial PATH`. Logs go to stderr only.
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::process::ExitCode;
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
@@ -45,24 +45,6 @@ struct Cli {
     /// TCP: exit after the first session.
     #[arg(long)]
     once: bool,
-}
-
-fn reader(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let mut buf = [0u8; 4096];
-        loop {
-            match r.read(&mut buf) {
-                Ok(0) | Err(_) => break,
-                Ok(n) => {
-                    if tx.send(buf[..n].to_vec()).is_err() {
-                        break;
-                    }
-                }
-            }
-        }
-    });
-    rx
 }
 
 struct Logger {
@@ -172,7 +154,7 @@ fn run(cli: Cli) -> Result<(), String> {
         cli.watchdog_ms, cli.telemetry_every, cli.heartbeat_ms
     );
     if cli.stdio {
-        let rx = reader(std::io::stdin());
+        let rx = sim_host::link::transport::reader_thread(std::io::stdin());
         let mut stdout = std::io::stdout().lock();
         serve(&mut node, start, &rx, &mut stdout, &mut log)?;
     } else if let Some(addr) = &cli.tcp_listen {
@@ -183,7 +165,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let (stream, peer) = listener.accept().map_err(|e| e.to_string())?;
             eprintln!("controller-node: host {peer} connected");
             let _ = stream.set_nodelay(true);
-            let rx = reader(stream.try_clone().map_err(|e| e.to_string())?);
+            let rx = sim_host::link::transport::reader_thread(
+                stream.try_clone().map_err(|e| e.to_string())?,
+            );
             let mut w = stream;
             if let Err(e) = serve(&mut node, start, &rx, &mut w, &mut log) {
                 eprintln!("controller-node: {e}");
@@ -200,7 +184,8 @@ fn run(cli: Cli) -> Result<(), String> {
             .write(true)
             .open(path)
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        let rx = reader(f.try_clone().map_err(|e| e.to_string())?);
+        let rx =
+            sim_host::link::transport::reader_thread(f.try_clone().map_err(|e| e.to_string())?);
         let mut w = f;
         serve(&mut node, start, &rx, &mut w, &mut log)?;
     }

@@ -93,7 +93,8 @@ impl std::fmt::Debug for Stream {
     }
 }
 
-fn reader_thread(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
+/// A thread that reads `r` into a channel of chunks until end of stream or an error.
+pub fn reader_thread(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let mut buf = [0u8; 4096];
