@@ -276,17 +276,7 @@ pub fn open_loopback(
 ) -> Result<HostLink<Loopback>, String> {
     settings.steps = steps_of(scenario);
     let transport = Loopback::new(settings.node_config())?;
-    let mut link = HostLink::new(
-        "loopback",
-        transport,
-        settings,
-        options.paced,
-        Injector::new(faults),
-        options.record.as_deref(),
-        scenario.controller,
-    )?;
-    link.setup()?;
-    Ok(link)
+    connect("loopback", transport, options, settings, faults, scenario)
 }
 
 /// Opens a byte-stream link (pipe, tcp, serial), with explicit settings.
@@ -332,8 +322,20 @@ pub fn open_stream(
         ),
         other => return Err(format!("--link {other:?} is not a byte stream")),
     };
+    connect(&name, transport, options, settings, faults, scenario)
+}
+
+/// Wraps a transport in a host link and runs the handshake and configuration upload.
+fn connect<T: Transport>(
+    name: &str,
+    transport: T,
+    options: &LinkOptions,
+    settings: Settings,
+    faults: inject::Faults,
+    scenario: &Scenario,
+) -> Result<HostLink<T>, String> {
     let mut link = HostLink::new(
-        &name,
+        name,
         transport,
         settings,
         options.paced,
