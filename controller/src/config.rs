@@ -388,6 +388,11 @@ impl<T: Real> Config<T> {
     pub fn validated(self) -> Result<Self, ConfigError> {
         self.model.validated()?;
         positive("dt", self.dt)?;
+        // The discrete laws (backward-Euler impedance filter, funnel derivative, RBF
+        // update) are designed for a 1 kHz loop; beyond 10 ms they are not what was verified.
+        if self.dt > c(0.01) {
+            return Err(err("dt", ConfigErrorReason::OutOfRange));
+        }
         non_negative("motor_start", self.motor_start)?;
         positive("mission.blend", self.mission.blend)?;
         positive("mission.mouth", self.mission.mouth)?;

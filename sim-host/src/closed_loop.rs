@@ -163,12 +163,89 @@ impl SensorNoise {
     }
 }
 
+/// How a flight ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// Every step flown.
+    Complete,
+    /// Stopped at step `step` (time `t`) because of `cause` (plant, link, output).
+    Failed {
+        /// Simulated time of the step that failed (s).
+        t: f64,
+        /// Its index.
+        step: u64,
+        /// Why.
+        cause: String,
+    },
+    /// Stopped by a signal or by the caller after step `step`.
+    Interrupted {
+        /// Simulated time of the last step flown (s).
+        t: f64,
+        /// Its index.
+        step: u64,
+    },
+}
+
+impl Ending {
+    /// Whether every step was flown.
+    pub fn is_complete(&self) -> bool {
+        matches!(self, Ending::Complete)
+    }
+}
+
+/// What the caller says after each step.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Go on.
+    Continue,
+    /// Stop here (a signal).
+    Interrupt,
+    /// Stop here: the step's record could not be kept (e.g. the trace file failed).
+    Fail(String),
+}
+
+/// A flight: the record of the steps flown (all of them, or up to where it ended) and
+/// how it ended.
+#[derive(Debug)]
+pub struct Flight {
+    /// The steps flown.
+    pub record: RunRecord,
+    /// How it ended.
+    pub ending: Ending,
+}
+
+/// The most rows reserved up front (a long run grows its record as it goes).
+const RESERVE_ROWS: usize = 1 << 16;
+
 /// Flies a scenario against an endpoint. `on_step` is called after every step (progress).
+/// A flight that stops early is an error here; [`fly_observed`] keeps its partial record.
 pub fn fly(
     scenario: &Scenario,
     endpoint: &mut dyn Endpoint,
     mut on_step: impl FnMut(u64, u64),
 ) -> Result<RunRecord, RunError> {
+    let flight = fly_observed(scenario, endpoint, |k, n, _| {
+        on_step(k, n);
+        Verdict::Continue
+    })?;
+    match flight.ending {
+        Ending::Complete => Ok(flight.record),
+        Ending::Failed { cause, .. } => Err(RunError::Endpoint(cause)),
+        Ending::Interrupted { step, .. } => {
+            Err(RunError::Endpoint(format!("interrupted after step {step}")))
+        }
+    }
+}
+
+/// Flies a scenario against an endpoint, handing every row to `on_step(k, steps, row)` as
+/// it is made (streaming trace, progress, interruption). A plant or link failure ends the
+/// flight with [`Ending::Failed`] and the rows flown so far; only a plant that cannot be
+/// formed at all is an `Err`.
+pub fn fly_observed(
+    scenario: &Scenario,
+    endpoint: &mut dyn Endpoint,
+    mut on_step: impl FnMut(u64, u64, &TraceRow) -> Verdict,
+) -> Result<Flight, RunError> {
     let config = scenario.plant_config();
     let (mut plant, capture) = Plant::capture(
         config,
@@ -180,8 +257,9 @@ pub fn fly(
     let dt = config.dt;
     let steps = (scenario.duration / dt).round() as u64;
     let mut noise = SensorNoise::new(scenario.noise);
-    let mut rows = Vec::with_capacity(steps as usize + 1);
+    let mut rows = Vec::with_capacity((steps as usize).saturating_add(1).min(RESERVE_ROWS));
     let mut enabled_at = None;
+    let mut ending = Ending::Complete;
     let start = Instant::now();
     for k in 0..=steps {
         let t = k as f64 * dt;
@@ -194,7 +272,17 @@ pub fn fly(
             fe: contact.force,
         };
         noise.apply(&mut sensors);
-        let out = endpoint.exchange(k, &sensors).map_err(RunError::Endpoint)?;
+        let out = match endpoint.exchange(k, &sensors) {
+            Ok(out) => out,
+            Err(e) => {
+                ending = Ending::Failed {
+                    t,
+                    step: k,
+                    cause: RunError::Endpoint(e).to_string(),
+                };
+                break;
+            }
+        };
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
         }
@@ -211,15 +299,35 @@ pub fn fly(
         row.xd = plan.x;
         row.fd = plan.force;
         rows.push(row);
-        if k < steps {
-            plant.step(&out.torques).map_err(RunError::Plant)?;
+        match on_step(k, steps, &row) {
+            Verdict::Continue => {}
+            Verdict::Interrupt => {
+                ending = Ending::Interrupted { t, step: k };
+                break;
+            }
+            Verdict::Fail(cause) => {
+                ending = Ending::Failed { t, step: k, cause };
+                break;
+            }
         }
-        on_step(k, steps);
+        if k < steps {
+            if let Err(e) = plant.step(&out.torques) {
+                ending = Ending::Failed {
+                    t,
+                    step: k,
+                    cause: RunError::Plant(e).to_string(),
+                };
+                break;
+            }
+        }
     }
-    Ok(RunRecord {
-        rows,
-        capture,
-        wall_time: start.elapsed().as_secs_f64(),
-        enabled_at,
+    Ok(Flight {
+        record: RunRecord {
+            rows,
+            capture,
+            wall_time: start.elapsed().as_secs_f64(),
+            enabled_at,
+        },
+        ending,
     })
 }

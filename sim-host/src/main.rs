@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use controller::{LawKind, Profile};
-use sim_host::commands::run::{fly_law, write_run, Finished};
+use sim_host::commands::run::{fly_and_write, Request};
 use sim_host::commands::{drift, model, parse_vector};
+use sim_host::console::{self, Failure};
 use sim_host::plant::PlantConfig;
 use sim_host::scenario::Scenario;
 
@@ -16,7 +17,7 @@ use sim_host::scenario::Scenario;
 /// All quantities are SI (m, kg, s, N, N m) and angles are radians, unless a flag says
 /// otherwise.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(version, about, after_help = sim_host::console::EXIT_CODES_HELP)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -67,7 +68,7 @@ struct FlyArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-    /// Exit with status 1 when a claim of the paper fails.
+    /// Exit with status 1 when a claim of the paper fails or cannot be evaluated.
     #[arg(long)]
     check: bool,
     /// Where the controller runs: inproc, loopback, pipe, tcp:HOST:PORT, serial:PATH, qemu:ELF (processor in the loop).
@@ -88,9 +89,9 @@ struct FlyArgs {
 }
 
 impl FlyArgs {
-    fn scenario(&self) -> Result<Scenario, String> {
+    fn scenario(&self) -> Result<Scenario, Failure> {
         let mut s = match &self.scenario {
-            Some(p) => Scenario::load(p).map_err(|e| e.to_string())?,
+            Some(p) => Scenario::load(p).map_err(|e| Failure::Input(e.to_string()))?,
             None => Scenario::default(),
         };
         if let Some(p) = self.profile {
@@ -110,13 +111,32 @@ impl FlyArgs {
         }
         if let Some(k) = self.pd_scale {
             if !(k.is_finite() && k > 0.0) {
-                return Err("--pd-scale must be > 0".into());
+                return Err(Failure::Input("--pd-scale must be > 0".into()));
             }
             s.controller.pd.kp = s.controller.pd.kp.map(|g| g * k * k);
             s.controller.pd.kd = s.controller.pd.kd.map(|g| g * k);
         }
-        s.validate().map_err(|e| e.to_string())?;
+        s.validate().map_err(|e| Failure::Input(e.to_string()))?;
         Ok(s)
+    }
+
+    fn link(&self) -> Result<sim_host::link::LinkOptions, Failure> {
+        let options = sim_host::link::LinkOptions {
+            spec: self.link.clone(),
+            record: self.record_link.clone(),
+            inject: self.inject.clone(),
+            paced: self.paced,
+        };
+        // Every option checked before anything is flown or written.
+        sim_host::link::parse_inject(options.inject.as_deref(), &options.spec, options.paced)
+            .map_err(Failure::Input)?;
+        if let Some(parent) = options.record.as_ref().and_then(|p| p.parent()) {
+            if !parent.as_os_str().is_empty() {
+                std::fs::create_dir_all(parent)
+                    .map_err(|e| Failure::Output(format!("{}: {e}", parent.display())))?;
+            }
+        }
+        Ok(options)
     }
 }
 
@@ -163,6 +183,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The controller node on a byte stream (the program `--link pipe` starts; the same as
+    /// the `controller-node` executable).
+    Node(sim_host::node_process::NodeArgs),
     /// Free (zero-torque) closed-chain motion after the capture, with energy, momentum and
     /// lock residuals over time.
     Drift {
@@ -182,112 +205,82 @@ enum Command {
 }
 
 /// Flies the requested laws, writes the files and prints the claim tables.
-fn fly(which: Which, args: &FlyArgs) -> Result<bool, String> {
+fn fly(which: Which, args: &FlyArgs) -> Result<(), Failure> {
     let scenario = args.scenario()?;
+    let link = args.link()?;
     let laws: &[LawKind] = match which {
         Which::Ppc => &[LawKind::Ppc],
         Which::Pd => &[LawKind::Pd],
         Which::Both => &[LawKind::Ppc, LawKind::Pd],
     };
-    let mut runs: Vec<Finished> = Vec::new();
-    if let Some(parent) = args.record_link.as_ref().and_then(|p| p.parent()) {
-        if !parent.as_os_str().is_empty() {
-            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    console::catch_signals();
+    let outcome = fly_and_write(&Request {
+        scenario: &scenario,
+        laws,
+        link: &link,
+        f32: args.f32,
+        quiet: args.quiet,
+        out: &args.out,
+    })?;
+    match outcome.ending {
+        sim_host::closed_loop::Ending::Complete => {}
+        sim_host::closed_loop::Ending::Failed { t, step, cause } => {
+            return Err(Failure::Run(format!(
+                "the run failed at t = {t:.3} s (step {step}): {cause}; partial results in {} (marked INCOMPLETE)",
+                args.out.display()
+            )))
+        }
+        sim_host::closed_loop::Ending::Interrupted { t, step } => {
+            return Err(Failure::Interrupted(format!(
+                "interrupted at t = {t:.3} s (step {step}); partial results in {} (marked INCOMPLETE)",
+                args.out.display()
+            )))
         }
     }
-    let options = sim_host::link::LinkOptions {
-        spec: args.link.clone(),
-        record: args.record_link.clone(),
-        inject: args.inject.clone(),
-        paced: args.paced,
-    };
-    for &law in laws {
-        let mut flown = scenario.clone();
-        flown.controller.law = law;
-        let mut link = sim_host::link::open(&options, &flown)?;
-        let mut single = if args.f32 {
-            if link.is_some() {
-                return Err(
-                    "--f32 is for the in-process controller (a node's precision is its build's)"
-                        .into(),
-                );
-            }
-            Some(sim_host::closed_loop::InProcessF32::new(&flown.controller)?)
-        } else {
-            None
-        };
-        let endpoint = match (link.as_mut(), single.as_mut()) {
-            (Some(l), _) => Some(l.as_mut() as &mut dyn sim_host::closed_loop::Endpoint),
-            (None, Some(s)) => Some(s as &mut dyn sim_host::closed_loop::Endpoint),
-            (None, None) => None,
-        };
-        let mut run = fly_law(&scenario, law, endpoint, args.quiet)?;
-        if let Some(l) = &link {
-            run.summary.step_cost = sim_host::summary::StepCost::of(&l.step_costs());
-        }
-        if let Some(l) = &link {
-            println!("{}", l.report());
-        }
-        let dir = if laws.len() > 1 {
-            args.out.join(sim_host::commands::run::law_name(law))
-        } else {
-            args.out.clone()
-        };
-        let files = write_run(&dir, &run)?;
-        print!("{}", run.summary.table());
-        for f in files {
-            println!("wrote {}", f.display());
-        }
-        println!();
-        runs.push(run);
+    if args.check && !outcome.pass {
+        return Err(Failure::Check(
+            "a claim of the paper failed or was not evaluated (see the table)".into(),
+        ));
     }
-    for f in sim_host::commands::run::write_figures(&args.out, &runs)? {
-        println!("wrote {}", f.display());
-    }
-    Ok(runs.first().is_some_and(|r| r.summary.all_pass()))
+    Ok(())
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Run {
             controller,
             fly: args,
-        } => {
-            let pass = fly(controller, &args)?;
-            if args.check && !pass {
-                return Err("a claim of the paper failed (see the table)".into());
-            }
-        }
-        Command::Compare { fly: args } => {
-            let pass = fly(Which::Both, &args)?;
-            if args.check && !pass {
-                return Err("a claim of the paper failed for PPC (see the table)".into());
-            }
-        }
+        } => fly(controller, &args)?,
+        Command::Compare { fly: args } => fly(Which::Both, &args)?,
         Command::Scenario {
             print_default,
             check,
         } => {
             if let Some(path) = check {
-                let s = Scenario::load(&path).map_err(|e| e.to_string())?;
-                println!("{}: ok ({})", path.display(), s.name);
+                let s = Scenario::load(&path).map_err(|e| Failure::Input(e.to_string()))?;
+                console::out(&format!("{}: ok ({})\n", path.display(), s.name))?;
             } else if print_default {
-                print!("{}", Scenario::default().to_toml());
+                console::out(&Scenario::default().to_toml())?;
             } else {
-                return Err("scenario: give --print-default or --check FILE".into());
+                return Err(Failure::Input(
+                    "scenario: give --print-default or --check FILE".into(),
+                ));
             }
         }
+        Command::Node(args) => sim_host::node_process::run(&args).map_err(Failure::Run)?,
         Command::Model { q, qd, json } => {
-            let q = parse_vector::<9>("q", &q)?;
-            let qd = qd.map(|s| parse_vector::<9>("qd", &s)).transpose()?;
+            let q = parse_vector::<9>("q", &q).map_err(Failure::Input)?;
+            let qd = qd
+                .map(|s| parse_vector::<9>("qd", &s))
+                .transpose()
+                .map_err(Failure::Input)?;
             let report = model::evaluate(q, qd);
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&report).map_err(|e| e.to_string())?
-                );
+                let text =
+                    serde_json::to_string(&report).map_err(|e| Failure::Output(e.to_string()))?;
+                console::out(&(text + "\n"))?;
             } else {
-                print!("{}", model::render_text(&report));
+                console::out(&model::render_text(&report))?;
             }
         }
         Command::Drift {
@@ -300,22 +293,26 @@ fn run(cli: Cli) -> Result<(), String> {
                 && duration >= 0.0
                 && dt.is_finite()
                 && dt > 0.0
-                && every > 0.0)
+                && every > 0.0
+                && duration / dt <= sim_host::scenario::MAX_STEPS as f64)
             {
-                return Err("--duration must be >= 0, --dt and --every > 0".into());
+                return Err(Failure::Input(format!(
+                    "--duration must be >= 0, --dt and --every > 0, duration/dt <= {}",
+                    sim_host::scenario::MAX_STEPS
+                )));
             }
             let config = PlantConfig {
                 dt,
                 ..PlantConfig::default()
             };
-            let report = drift::run(config, duration, every).map_err(|e| e.to_string())?;
+            let report =
+                drift::run(config, duration, every).map_err(|e| Failure::Run(e.to_string()))?;
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&report).map_err(|e| e.to_string())?
-                );
+                let text =
+                    serde_json::to_string(&report).map_err(|e| Failure::Output(e.to_string()))?;
+                console::out(&(text + "\n"))?;
             } else {
-                print!("{}", drift::render_text(&report));
+                console::out(&drift::render_text(&report))?;
             }
         }
     }
@@ -323,11 +320,23 @@ fn run(cli: Cli) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are "errors" that exit 0; a failed print is no panic.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() {
+                console::EXIT_USAGE
+            } else {
+                0
+            });
+        }
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sim-host: {e}");
-            ExitCode::from(2)
+            console::warn(&format!("sim-host: {e}"));
+            ExitCode::from(e.code())
         }
     }
 }

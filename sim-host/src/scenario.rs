@@ -109,6 +109,13 @@ pub struct Scenario {
 /// less inertial than it is (notes Section 8).
 pub const MODEL_ERROR: f64 = 0.9;
 
+/// Most control steps in one run (1000 s at 1 kHz): the record and trace grow by about
+/// 0.5 kB a step, so this bounds a run's memory near 0.5 GB.
+pub const MAX_STEPS: u64 = 1_000_000;
+
+/// Most RK4 substeps per control step (the plant's cost grows linearly with them).
+pub const MAX_SUBSTEPS: u32 = 1000;
+
 impl Default for Scenario {
     fn default() -> Self {
         let mut controller = Config::paper();
@@ -178,17 +185,37 @@ impl Scenario {
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return bad("`duration` must be > 0".into());
         }
+        let steps = self.duration / self.controller.dt;
+        if !(steps <= MAX_STEPS as f64) {
+            return bad(format!(
+                "`duration` / `controller.dt` = {steps:.3e} steps: at most {MAX_STEPS} (each step is a row of trace.csv and of the run's record, about 0.5 kB)"
+            ));
+        }
         self.plant
             .params
             .validated()
             .map_err(|e| ScenarioError::Invalid(format!("plant.params: {e}")))?;
-        if self.plant.substeps == 0 {
-            return bad("`plant.substeps` must be >= 1".into());
+        if !(1..=MAX_SUBSTEPS).contains(&self.plant.substeps) {
+            return bad(format!(
+                "`plant.substeps` = {}: must be 1 to {MAX_SUBSTEPS}",
+                self.plant.substeps
+            ));
         }
         let env = &self.environment;
-        if !(env.stiffness >= 0.0 && env.damping >= 0.0 && env.mouth.is_finite() && env.depth > 0.0)
-        {
-            return bad("`environment`: stiffness and damping must be >= 0, depth > 0".into());
+        for (key, v, min_ok) in [
+            ("environment.stiffness", env.stiffness, env.stiffness >= 0.0),
+            ("environment.damping", env.damping, env.damping >= 0.0),
+            ("environment.mouth", env.mouth, true),
+            ("environment.depth", env.depth, env.depth > 0.0),
+        ] {
+            if !v.is_finite() {
+                return bad(format!("`{key}` = {v}: must be finite"));
+            }
+            if !min_ok {
+                return bad(format!(
+                    "`{key}` = {v}: stiffness and damping must be >= 0, depth > 0"
+                ));
+            }
         }
         self.controller
             .validated()

@@ -100,6 +100,48 @@ pub struct Summary {
     pub capture: crate::plant::CaptureReport,
     /// The controller's per-step cost as its node measured it (processor in the loop).
     pub step_cost: Option<StepCost>,
+    /// Whether the run flew to the end, and if not where and why it stopped.
+    pub run: RunStatus,
+}
+
+/// How far a run got (a summary of a partial run describes the steps flown only).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunStatus {
+    /// `complete`, `failed` or `interrupted`.
+    pub status: &'static str,
+    /// Steps flown (rows in `trace.csv`).
+    pub steps_flown: usize,
+    /// Steps the scenario asked for.
+    pub steps_planned: u64,
+    /// Simulated time of the last step flown (s).
+    pub t_end: Option<f64>,
+    /// Why it stopped early.
+    pub cause: Option<String>,
+}
+
+impl RunStatus {
+    /// The status of a flight.
+    pub fn of(ending: &crate::closed_loop::Ending, rows: &[TraceRow], planned: u64) -> Self {
+        use crate::closed_loop::Ending;
+        let (status, cause) = match ending {
+            Ending::Complete => ("complete", None),
+            Ending::Failed { t, step, cause } => (
+                "failed",
+                Some(format!("at t = {t:.3} s (step {step}): {cause}")),
+            ),
+            Ending::Interrupted { t, step } => (
+                "interrupted",
+                Some(format!("by a signal at t = {t:.3} s (step {step})")),
+            ),
+        };
+        Self {
+            status,
+            steps_flown: rows.len(),
+            steps_planned: planned,
+            t_end: rows.last().map(|r| r.t),
+            cause,
+        }
+    }
 }
 
 /// Per-step cost reported by the controller node (instructions on the firmware).
@@ -280,18 +322,33 @@ pub fn summarize(
         claims,
         capture: run.capture,
         step_cost: None,
+        run: RunStatus {
+            status: "complete",
+            steps_flown: rows.len(),
+            steps_planned: rows.len() as u64,
+            t_end: rows.last().map(|r| r.t),
+            cause: None,
+        },
     }
 }
 
 impl Summary {
     /// All claims pass.
     pub fn all_pass(&self) -> bool {
-        self.claims.iter().all(|c| c.pass)
+        self.run.status == "complete" && self.claims.iter().all(|c| c.pass)
     }
 
     /// The one-screen table.
     pub fn table(&self) -> String {
         let mut s = format!("{} — controller {}\n", self.scenario, self.controller);
+        if let Some(cause) = &self.run.cause {
+            s += &format!(
+                "RUN {}: {} steps of {} flown, stopped {cause}; figures below cover the steps flown\n",
+                self.run.status.to_uppercase(),
+                self.run.steps_flown,
+                self.run.steps_planned
+            );
+        }
         s += &format!(
             "{:<72} {:>12} {:>12}  {}\n",
             "claim", "bound", "achieved", ""

@@ -178,14 +178,37 @@ impl TraceRow {
     }
 }
 
-/// Writes the rows as CSV (floats in shortest round-trip form: two identical runs give
-/// byte-identical files).
-pub fn write_csv<W: Write>(rows: &[TraceRow], out: W) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(REQUIRED_COLUMNS)?;
-    for r in rows {
-        w.write_record(r.fields())?;
+/// `trace.csv` written as the run goes, row by row (floats in shortest round-trip form:
+/// two identical runs give byte-identical files).
+#[derive(Debug)]
+pub struct TraceWriter<W: Write> {
+    csv: csv::Writer<W>,
+}
+
+impl<W: Write> TraceWriter<W> {
+    /// Writes the header.
+    pub fn new(out: W) -> Result<Self, csv::Error> {
+        let mut csv = csv::Writer::from_writer(out);
+        csv.write_record(REQUIRED_COLUMNS)?;
+        Ok(Self { csv })
     }
-    w.flush()?;
+    /// Appends one row.
+    pub fn row(&mut self, r: &TraceRow) -> Result<(), csv::Error> {
+        self.csv.write_record(r.fields())
+    }
+    /// Flushes everything written to the underlying writer and returns it.
+    pub fn finish(self) -> Result<W, String> {
+        self.csv.into_inner().map_err(|e| e.error().to_string())
+    }
+}
+
+/// Writes the rows as CSV (see [`TraceWriter`]).
+pub fn write_csv<W: Write>(rows: &[TraceRow], out: W) -> Result<(), csv::Error> {
+    let mut w = TraceWriter::new(out)?;
+    for r in rows {
+        w.row(r)?;
+    }
+    w.finish()
+        .map_err(|e| csv::Error::from(std::io::Error::other(e)))?;
     Ok(())
 }

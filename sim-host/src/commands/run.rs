@@ -8,10 +8,15 @@ use std::path::{Path, PathBuf};
 use controller::{Controller, LawKind};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::closed_loop::{fly, Endpoint, InProcess, RunRecord};
+use crate::closed_loop::{
+    fly, fly_observed, Ending, Endpoint, InProcess, InProcessF32, RunRecord, Verdict,
+};
+use crate::console::{self, Failure};
+use crate::link::LinkOptions;
+use crate::results::ResultsDir;
 use crate::scenario::Scenario;
-use crate::summary::{summarize, Summary};
-use crate::trace::write_csv;
+use crate::summary::{summarize, RunStatus, StepCost, Summary};
+use crate::trace::{write_csv, TraceWriter};
 
 /// Name of a law on the command line and in reports.
 pub fn law_name(law: LawKind) -> &'static str {
@@ -84,7 +89,8 @@ pub fn fly_law(
     })
 }
 
-/// Writes `trace.csv` and `summary.json` of a run into `dir`.
+/// Writes `trace.csv` and `summary.json` of a run into `dir` (a finished run in memory; the
+/// CLI streams its trace instead: [`fly_and_write`]).
 pub fn write_run(dir: &Path, run: &Finished) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let trace = dir.join("trace.csv");
@@ -92,9 +98,179 @@ pub fn write_run(dir: &Path, run: &Finished) -> Result<Vec<PathBuf>, String> {
     write_csv(&run.record.rows, BufWriter::new(f))
         .map_err(|e| format!("{}: {e}", trace.display()))?;
     let summary = dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| e.to_string())?;
-    std::fs::write(&summary, json + "\n").map_err(|e| format!("{}: {e}", summary.display()))?;
+    write_summary(&summary, &run.summary)?;
     Ok(vec![trace, summary])
+}
+
+fn write_summary(path: &Path, summary: &Summary) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
+    std::fs::write(path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// What the CLI flies and where it writes it.
+#[derive(Debug)]
+pub struct Request<'a> {
+    /// The scenario (validated).
+    pub scenario: &'a Scenario,
+    /// The laws, flown in order (the first is the primary of the figures).
+    pub laws: &'a [LawKind],
+    /// Where the controller runs.
+    pub link: &'a LinkOptions,
+    /// The in-process controller in single precision.
+    pub f32: bool,
+    /// No progress bar.
+    pub quiet: bool,
+    /// The results folder.
+    pub out: &'a Path,
+}
+
+/// How the flights went.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The first law's claims all passed (and it flew to the end).
+    pub pass: bool,
+    /// How the last flight ended (the first that did not complete, if any).
+    pub ending: Ending,
+}
+
+/// Flies the request's laws, streaming each trace into the results folder, and writes the
+/// summaries and figures; the folder is swapped into place whole at the end, marked
+/// complete or incomplete (see [`crate::results`]).
+pub fn fly_and_write(req: &Request) -> Result<Outcome, Failure> {
+    let results = ResultsDir::prepare(req.out).map_err(Failure::Output)?;
+    let mut runs: Vec<Finished> = Vec::new();
+    let mut ending = Ending::Complete;
+    for &law in req.laws {
+        let mut flown = req.scenario.clone();
+        flown.controller.law = law;
+        let mut link = crate::link::open(req.link, &flown).map_err(Failure::Run)?;
+        let mut single = if req.f32 {
+            if link.is_some() {
+                return Err(Failure::Input(
+                    "--f32 is for the in-process controller (a node's precision is its build's)"
+                        .into(),
+                ));
+            }
+            Some(InProcessF32::new(&flown.controller).map_err(Failure::Input)?)
+        } else {
+            None
+        };
+        let mut local = None;
+        let endpoint: &mut dyn Endpoint = match (link.as_mut(), single.as_mut()) {
+            (Some(l), _) => l.as_mut(),
+            (None, Some(s)) => s,
+            (None, None) => local.insert(InProcess(
+                Controller::new(flown.controller).map_err(|e| Failure::Input(e.to_string()))?,
+            )),
+        };
+        let relative = if req.laws.len() > 1 {
+            law_name(law)
+        } else {
+            ""
+        };
+        let dir = results.path(relative);
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| Failure::Output(format!("{}: {e}", dir.display())))?;
+        let (mut run, flight_ending) = fly_streaming(&flown, endpoint, req.quiet, &dir)?;
+        if let Some(l) = &link {
+            run.summary.step_cost = StepCost::of(&l.step_costs());
+            console::out(&format!("{}\n", l.report()))?;
+        }
+        write_summary(&dir.join("summary.json"), &run.summary).map_err(Failure::Output)?;
+        console::out(&run.summary.table())?;
+        console::out(&format!(
+            "wrote {}\n\n",
+            results.final_path(relative).display()
+        ))?;
+        runs.push(run);
+        if !flight_ending.is_complete() {
+            ending = flight_ending;
+            break;
+        }
+    }
+    match write_figures(&results.path(""), &runs) {
+        Ok(_) => {}
+        Err(e) if ending.is_complete() => return Err(Failure::Output(e)),
+        // A partial run may hold values the plots cannot scale; its trace is what matters.
+        Err(e) => console::warn(&format!("sim-host: figures of the partial run: {e}")),
+    }
+    let path = results.finish(&ending).map_err(Failure::Output)?;
+    console::out(&format!(
+        "results in {}/ ({})\n",
+        path.display(),
+        if ending.is_complete() {
+            "complete"
+        } else {
+            "INCOMPLETE: see summary.json `run`"
+        }
+    ))?;
+    Ok(Outcome {
+        pass: runs.first().is_some_and(|r| r.summary.all_pass()),
+        ending,
+    })
+}
+
+/// Flies one law, writing its trace row by row into `dir/trace.csv`.
+fn fly_streaming(
+    scenario: &Scenario,
+    endpoint: &mut dyn Endpoint,
+    quiet: bool,
+    dir: &Path,
+) -> Result<(Finished, Ending), Failure> {
+    let law = scenario.controller.law;
+    let path = dir.join("trace.csv");
+    let file =
+        File::create(&path).map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
+    let mut trace = TraceWriter::new(BufWriter::new(file))
+        .map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
+    let bar = progress(quiet, law_name(law));
+    let flight = fly_observed(scenario, endpoint, |k, n, row| {
+        if k == 0 {
+            bar.set_length(n);
+        }
+        if k % 250 == 0 || k == n {
+            bar.set_position(k);
+        }
+        if let Err(e) = trace.row(row) {
+            return Verdict::Fail(format!("{}: {e}", path.display()));
+        }
+        if console::interrupted() {
+            return Verdict::Interrupt;
+        }
+        Verdict::Continue
+    })
+    .map_err(|e| Failure::Run(e.to_string()))?;
+    bar.finish_and_clear();
+    let mut ending = flight.ending;
+    let flushed = trace
+        .finish()
+        .and_then(|w| w.into_inner().map_err(|e| e.error().to_string()))
+        .and_then(|f| f.sync_all().map_err(|e| e.to_string()));
+    if let Err(e) = flushed {
+        let (t, step) = flight
+            .record
+            .rows
+            .last()
+            .map_or((0.0, 0), |r| (r.t, flight.record.rows.len() as u64 - 1));
+        if ending.is_complete() {
+            ending = Ending::Failed {
+                t,
+                step,
+                cause: format!("{}: {e}", path.display()),
+            };
+        }
+    }
+    let planned = (scenario.duration / scenario.controller.dt).round() as u64 + 1;
+    let mut summary = summarize(scenario, law_name(law), &flight.record);
+    summary.run = RunStatus::of(&ending, &flight.record.rows, planned);
+    Ok((
+        Finished {
+            scenario: scenario.clone(),
+            record: flight.record,
+            summary,
+        },
+        ending,
+    ))
 }
 
 /// Writes the figures of the runs (the first is the primary, a second is overlaid).

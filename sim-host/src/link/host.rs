@@ -65,6 +65,9 @@ pub struct Stats {
     pub first_watchdog_step: Option<u64>,
 }
 
+/// Setup answers kept while waiting for the one asked for.
+const SETUP_BACKLOG: usize = 64;
+
 fn inc(c: &mut u64) {
     *c += 1;
 }
@@ -317,7 +320,11 @@ impl<T: Transport> HostLink<T> {
             Message::ActuatorCommandF32(a) => self.on_answer(answer_of(&a)),
             Message::Telemetry(t) => {
                 inc(&mut self.stats.telemetry_received);
-                if t.step_cost > 0 {
+                // One cost per step at most: a node repeating frames cannot grow the list
+                // beyond the run's length.
+                let newer = self.telemetry.is_none_or(|old| t.k > old.k);
+                if t.step_cost > 0 && newer && (self.step_costs.len() as u64) < self.settings.steps
+                {
                     self.step_costs.push(t.step_cost);
                 }
                 if self.telemetry.is_none_or(|old| t.k >= old.k) {
@@ -335,6 +342,10 @@ impl<T: Transport> HostLink<T> {
             m @ (Message::HelloAck(_) | Message::ConfigAck(_) | Message::Nack(_)) => {
                 if let Message::Nack(_) = m {
                     inc(&mut self.stats.nacks);
+                }
+                // Bounded: a node flooding answers keeps only the newest.
+                if self.setup_msgs.len() >= SETUP_BACKLOG {
+                    self.setup_msgs.remove(0);
                 }
                 self.setup_msgs.push((seq, m));
             }
@@ -583,9 +594,11 @@ impl<T: Transport> HostLink<T> {
 
     fn paced_step(&mut self, k: u64, msg: &Message) -> Result<bool, String> {
         let period = Duration::from_secs_f64(self.config.dt);
-        let origin = *self
-            .pace_origin
-            .get_or_insert_with(|| Instant::now() - period.mul_f64(k as f64));
+        let origin = *self.pace_origin.get_or_insert_with(|| {
+            let now = Instant::now();
+            // A clock younger than the run so far: start the pace here.
+            now.checked_sub(period.mul_f64(k as f64)).unwrap_or(now)
+        });
         let deadline = origin + period.mul_f64((k + 1) as f64);
         self.send(msg)?;
         loop {

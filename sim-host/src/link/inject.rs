@@ -71,6 +71,12 @@ impl Faults {
             "delay" => self.delay = prob(value)?,
             "delay_ms" => {
                 self.delay_ms = nonneg(value)?;
+                if self.delay_ms > super::MAX_LINK_MS {
+                    return Err(format!(
+                        "--inject delay_ms={value}: at most {} ms",
+                        super::MAX_LINK_MS
+                    ));
+                }
                 if self.delay == 0.0 {
                     self.delay = 1.0;
                 }

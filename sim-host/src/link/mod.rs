@@ -91,6 +91,9 @@ pub trait Link: Endpoint {
     }
 }
 
+/// The longest time a link setting may name (one hour, in ms).
+pub const MAX_LINK_MS: f64 = 3_600_000.0;
+
 /// Link tuning (defaults per transport; overridable through `--inject`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -167,10 +170,14 @@ impl Settings {
 
     /// Applies one link key; `Ok(false)` when `key` is not a link key.
     pub fn parse_pair(&mut self, key: &str, value: &str) -> Result<bool, String> {
+        // Every time is a number of milliseconds in [0, MAX_LINK_MS]: what a Duration and
+        // the node's microsecond clock hold without overflow.
         let num = |v: &str| -> Result<f64, String> {
             match v.parse::<f64>() {
-                Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-                _ => Err(format!("--inject {key}={v}: expected a number >= 0")),
+                Ok(x) if (0.0..=MAX_LINK_MS).contains(&x) => Ok(x),
+                _ => Err(format!(
+                    "--inject {key}={v}: expected milliseconds in [0, {MAX_LINK_MS}]"
+                )),
             }
         };
         let ms = |v: &str| num(v).map(|x| Duration::from_secs_f64(x / 1000.0));
@@ -238,20 +245,25 @@ pub fn parse_inject(
     Ok((settings, faults))
 }
 
-/// The `controller-node` executable next to the running one (or in its parent folder,
-/// for test executables in `deps/`), or `$CONTROLLER_NODE`.
-pub fn find_node() -> Result<PathBuf, String> {
+/// The program that runs the node for `--link pipe`, and the arguments that select it:
+/// `$CONTROLLER_NODE` when set; else this very executable when it is `sim-host` (its `node`
+/// subcommand: nothing else to build or find); else a `controller-node` executable next to
+/// the running one or in its parent folder (test executables live in `deps/`).
+pub fn find_node() -> Result<(PathBuf, Vec<String>), String> {
     if let Some(p) = std::env::var_os("CONTROLLER_NODE") {
-        return Ok(PathBuf::from(p));
+        return Ok((PathBuf::from(p), Vec::new()));
     }
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    if exe.file_stem().is_some_and(|s| s == "sim-host") {
+        return Ok((exe, vec!["node".to_owned()]));
+    }
     let name = format!("controller-node{}", std::env::consts::EXE_SUFFIX);
     let mut dir = exe.parent();
     for _ in 0..2 {
         if let Some(d) = dir {
             let candidate = d.join(&name);
             if candidate.is_file() {
-                return Ok(candidate);
+                return Ok((candidate, Vec::new()));
             }
             dir = d.parent();
         }
@@ -289,11 +301,11 @@ pub fn open_stream(
     settings.steps = steps_of(scenario);
     let (name, transport) = match &options.spec {
         LinkSpec::Pipe => {
-            let node = match &settings.node {
-                Some(p) => p.clone(),
+            let (node, mut args) = match &settings.node {
+                Some(p) => (p.clone(), Vec::new()),
                 None => find_node()?,
             };
-            let args = vec![
+            args.extend([
                 "--stdio".to_owned(),
                 "--watchdog-ms".to_owned(),
                 settings.watchdog_ms.to_string(),
@@ -301,7 +313,7 @@ pub fn open_stream(
                 settings.telemetry_every.to_string(),
                 "--heartbeat-ms".to_owned(),
                 settings.heartbeat_ms.to_string(),
-            ];
+            ]);
             ("pipe".to_owned(), Stream::spawn(&node, &args)?)
         }
         LinkSpec::Tcp(addr) => (format!("tcp:{addr}"), Stream::tcp(addr)?),

@@ -3,7 +3,7 @@
 
 use std::io::{Read, Write};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, TryRecvError};
 use std::time::Duration;
 
 use controller::node::{Clock, Node, NodeConfig};
@@ -93,11 +93,21 @@ impl std::fmt::Debug for Stream {
     }
 }
 
-/// A thread that reads `r` into a channel of chunks until end of stream or an error.
+/// Size of one chunk read from a stream.
+pub const CHUNK: usize = 4096;
+/// Chunks a reader thread may have waiting: beyond, it stops reading (back-pressure: the
+/// peer's writes block in the OS buffer, a device like `/dev/zero` is read no faster than
+/// it is consumed). With [`CHUNK`] this bounds a stream's buffered input to 64 KiB.
+pub const QUEUED_CHUNKS: usize = 16;
+/// Most bytes one `recv` hands on, so that a flood never starves the caller's deadlines.
+pub const RECV_MAX: usize = QUEUED_CHUNKS * CHUNK;
+
+/// A thread that reads `r` into a bounded channel of chunks until end of stream or an
+/// error (see [`QUEUED_CHUNKS`]).
 pub fn reader_thread(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
-    let (tx, rx) = mpsc::channel();
+    let (tx, rx) = mpsc::sync_channel(QUEUED_CHUNKS);
     std::thread::spawn(move || {
-        let mut buf = [0u8; 4096];
+        let mut buf = [0u8; CHUNK];
         loop {
             match r.read(&mut buf) {
                 Ok(0) | Err(_) => break,
@@ -284,9 +294,7 @@ impl Transport for Stream {
         match self.rx.recv_timeout(timeout) {
             Ok(b) => {
                 buf.extend_from_slice(&b);
-                while let Ok(more) = self.rx.try_recv() {
-                    buf.extend_from_slice(&more);
-                }
+                drain_bounded(&self.rx, buf);
                 Ok(())
             }
             Err(RecvTimeoutError::Timeout) => Ok(()),
@@ -294,6 +302,16 @@ impl Transport for Stream {
                 self.closed = true;
                 Err("controller node closed the link".into())
             }
+        }
+    }
+}
+
+/// Appends what is already queued, up to [`RECV_MAX`] bytes in all.
+pub fn drain_bounded(rx: &Receiver<Vec<u8>>, buf: &mut Vec<u8>) {
+    while buf.len() < RECV_MAX {
+        match rx.try_recv() {
+            Ok(more) => buf.extend_from_slice(&more),
+            Err(TryRecvError::Empty | TryRecvError::Disconnected) => break,
         }
     }
 }

@@ -1,0 +1,228 @@
+//! The controller node as a std process (`controller-node`, and `sim-host node`): the
+//! no_std controller behind the HIL link protocol, the same `controller::node::Node` the
+//! firmware runs, minus the UART driver.
+//!
+//! Transports: `--stdio` (stdin/stdout: `sim-host run --link pipe` starts it so),
+//! `--tcp-listen ADDR` (one host at a time; the node survives disconnects, its watchdog
+//! trips meanwhile) or `--serial PATH`. Logs go to stderr only.
+//!
+//! Input is read through a bounded queue ([`crate::link::transport::QUEUED_CHUNKS`]) and
+//! handed to the node at most [`crate::link::transport::RECV_MAX`] bytes per turn, so a
+//! flood (`/dev/zero` on stdin) holds the memory to that and the watchdog still ticks.
+
+use std::io::Write;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use controller::node::{Node, NodeConfig};
+use controller::{Config, Mode};
+
+use crate::console::warn;
+use crate::link::transport::{drain_bounded, reader_thread};
+
+/// The longest watchdog or heartbeat period (ms): one hour.
+pub const MAX_PERIOD_MS: f64 = 3_600_000.0;
+
+/// Runs the controller behind the HIL link protocol (docs/PROTOCOL.md).
+#[derive(clap::Args, Debug, Clone)]
+pub struct NodeArgs {
+    /// Talk over stdin/stdout.
+    #[arg(long)]
+    pub stdio: bool,
+    /// Listen on TCP (e.g. 127.0.0.1:5000) and serve one host at a time.
+    #[arg(long)]
+    pub tcp_listen: Option<String>,
+    /// Talk over a serial device (set to raw mode with stty when available).
+    #[arg(long)]
+    pub serial: Option<std::path::PathBuf>,
+    /// Serial line rate.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub baud: u32,
+    /// Sensor watchdog (ms of wall-clock time, 0 to 3600000; 0 = off).
+    #[arg(long, default_value_t = 5.0)]
+    pub watchdog_ms: f64,
+    /// Telemetry every N steps (0 = off).
+    #[arg(long, default_value_t = 10)]
+    pub telemetry_every: u32,
+    /// Heartbeat period (ms, 0 to 3600000; 0 = on events only).
+    #[arg(long, default_value_t = 1000.0)]
+    pub heartbeat_ms: f64,
+    /// Refuse the f64 frames (as a UART build would).
+    #[arg(long)]
+    pub f32_only: bool,
+    /// TCP: exit after the first session.
+    #[arg(long)]
+    pub once: bool,
+}
+
+struct Logger {
+    mode: Mode,
+    trips: u32,
+    commits: u32,
+    nacks: u32,
+    hellos: u32,
+}
+
+impl Logger {
+    fn new() -> Self {
+        Self {
+            mode: Mode::Standby,
+            trips: 0,
+            commits: 0,
+            nacks: 0,
+            hellos: 0,
+        }
+    }
+    fn log(&mut self, node: &Node<f64>) {
+        let c = node.counters();
+        if c.hellos != self.hellos {
+            self.hellos = c.hellos;
+            warn("controller-node: session started (Hello)");
+        }
+        if c.commits != self.commits {
+            self.commits = c.commits;
+            warn("controller-node: configuration committed");
+        }
+        if c.nacks != self.nacks {
+            self.nacks = c.nacks;
+            if let Some(e) = node.last_config_error() {
+                warn(&format!("controller-node: refused: {e}"));
+            }
+        }
+        if c.watchdog_trips != self.trips {
+            self.trips = c.watchdog_trips;
+            warn(&format!(
+                "controller-node: WATCHDOG: no sensor frame for {} ms after step {:?}: safe mode",
+                node.node_config().watchdog_us as f64 / 1000.0,
+                node.last_k()
+            ));
+        }
+        let mode = node.controller().mode();
+        if mode != self.mode {
+            warn(&format!(
+                "controller-node: mode {:?} -> {mode:?}",
+                self.mode
+            ));
+            self.mode = mode;
+        }
+    }
+}
+
+/// Serves one byte stream until it closes.
+fn serve(
+    node: &mut Node<f64>,
+    start: Instant,
+    rx: &Receiver<Vec<u8>>,
+    tx: &mut dyn Write,
+    log: &mut Logger,
+) -> Result<(), String> {
+    let mut out: Vec<u8> = Vec::with_capacity(4096);
+    let mut input: Vec<u8> = Vec::new();
+    loop {
+        let now = || start.elapsed().as_micros() as u64;
+        match rx.recv_timeout(Duration::from_millis(1)) {
+            Ok(bytes) => {
+                input.clear();
+                input.extend_from_slice(&bytes);
+                drain_bounded(rx, &mut input);
+                node.on_bytes(now(), &input, &mut |b: &[u8]| out.extend_from_slice(b));
+                // A flood must not starve the watchdog and heartbeats.
+                node.tick(now(), &mut |b: &[u8]| out.extend_from_slice(b));
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                node.tick(now(), &mut |b: &[u8]| out.extend_from_slice(b));
+            }
+            Err(RecvTimeoutError::Disconnected) => return Ok(()),
+        }
+        if !out.is_empty() {
+            tx.write_all(&out)
+                .and_then(|()| tx.flush())
+                .map_err(|e| format!("write: {e}"))?;
+            out.clear();
+        }
+        log.log(node);
+    }
+}
+
+fn period_us(flag: &str, ms: f64) -> Result<u64, String> {
+    if (0.0..=MAX_PERIOD_MS).contains(&ms) {
+        Ok((ms * 1000.0).round() as u64)
+    } else {
+        Err(format!(
+            "--{flag} {ms}: expected milliseconds in [0, {MAX_PERIOD_MS}]"
+        ))
+    }
+}
+
+/// Runs the node until its stream closes (stdio, serial) or for good (TCP).
+pub fn run(cli: &NodeArgs) -> Result<(), String> {
+    let node_cfg = NodeConfig {
+        watchdog_us: period_us("watchdog-ms", cli.watchdog_ms)?,
+        telemetry_every: cli.telemetry_every,
+        heartbeat_every_us: period_us("heartbeat-ms", cli.heartbeat_ms)?,
+        f64_frames: !cli.f32_only,
+        build_id: 0,
+    };
+    if cli.baud == 0 {
+        return Err("--baud must be > 0".into());
+    }
+    let chosen = [cli.stdio, cli.tcp_listen.is_some(), cli.serial.is_some()]
+        .iter()
+        .filter(|b| **b)
+        .count();
+    if chosen != 1 {
+        return Err("give exactly one of --stdio, --tcp-listen ADDR, --serial PATH".into());
+    }
+    let mut node = Node::new(Config::<f64>::paper(), node_cfg).map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    let mut log = Logger::new();
+    warn(&format!(
+        "controller-node: watchdog {} ms, telemetry every {} steps, heartbeat {} ms",
+        cli.watchdog_ms, cli.telemetry_every, cli.heartbeat_ms
+    ));
+    if cli.stdio {
+        let rx = reader_thread(std::io::stdin());
+        let mut stdout = std::io::stdout().lock();
+        serve(&mut node, start, &rx, &mut stdout, &mut log)?;
+    } else if let Some(addr) = &cli.tcp_listen {
+        let listener =
+            std::net::TcpListener::bind(addr).map_err(|e| format!("bind {addr}: {e}"))?;
+        warn(&format!("controller-node: listening on {addr}"));
+        loop {
+            let (stream, peer) = listener.accept().map_err(|e| e.to_string())?;
+            warn(&format!("controller-node: host {peer} connected"));
+            let _ = stream.set_nodelay(true);
+            let rx = reader_thread(stream.try_clone().map_err(|e| e.to_string())?);
+            let mut w = stream;
+            if let Err(e) = serve(&mut node, start, &rx, &mut w, &mut log) {
+                warn(&format!("controller-node: {e}"));
+            }
+            warn(&format!("controller-node: host {peer} disconnected"));
+            if cli.once {
+                break;
+            }
+        }
+    } else if let Some(path) = &cli.serial {
+        crate::link::transport::configure_serial(path, cli.baud);
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let rx = reader_thread(f.try_clone().map_err(|e| e.to_string())?);
+        let mut w = f;
+        serve(&mut node, start, &rx, &mut w, &mut log)?;
+    }
+    let c = node.counters();
+    let d = node.decoder_counters();
+    warn(&format!(
+        "controller-node: done: {} steps, {} repeats, {} stale, {} watchdog trips; rx {} frames ok, {} rejected",
+        c.steps,
+        c.repeats,
+        c.stale,
+        c.watchdog_trips,
+        d.frames_ok,
+        d.rejected()
+    ));
+    Ok(())
+}
