@@ -1,10 +1,10 @@
-//! The controller node (controller::node) message by message: handshake, configuration
+//! The controller node (crate controller-node) message by message: handshake, configuration
 //! and its refusal reasons, sensor frames in both precisions, retransmission, the
 //! watchdog, telemetry decimation, heartbeats and mode commands.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use controller::config_keys;
-use controller::node::{Node, NodeConfig};
+use controller_node::{Node, NodeConfig};
 use controller::{Config, Controller, Faults, Mode, Sensors};
 use hil_protocol::message::status_flags;
 use hil_protocol::{

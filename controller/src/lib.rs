@@ -22,8 +22,6 @@ pub mod impedance;
 pub mod law;
 pub mod mission;
 pub mod model;
-#[cfg(feature = "hil")]
-pub mod node;
 pub mod rbf;
 pub mod real;
 

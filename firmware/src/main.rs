@@ -1,4 +1,4 @@
-//! The flight firmware: the controller node (`controller::node`, the same crate code the
+//! The flight firmware: the controller node (`controller-node`, the same crate code the
 //! host's std node runs) behind the HIL protocol on UART0.
 //!
 //! Data path: UART0 RX byte -> `Node::on_bytes` (COBS/CRC decoder, sensor frame ->
@@ -8,7 +8,7 @@
 #![no_std]
 #![no_main]
 
-use controller::node::{Node, NodeConfig};
+use controller_node::{Node, NodeConfig};
 use controller::Config;
 use cortex_m_rt::entry;
 use firmware::uart::Uart;

@@ -1,5 +1,5 @@
 //! `controller-node`: the no_std controller behind the HIL link protocol, as a std
-//! process: the same `controller::node::Node` the firmware runs, minus the UART driver.
+//! process: the same `controller_node::Node` the firmware runs, minus the UART driver.
 //!
 //! Transports: `--stdio` (stdin/stdout: `sim-host run --link pipe` starts it so),
 //! `--tcp-listen ADDR` (one host at a time; the node survives disconnects, its watchdog
@@ -11,7 +11,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use controller::node::{Node, NodeConfig};
+use controller_node::{Node, NodeConfig};
 use controller::{Config, Mode};
 
 /// Runs the controller behind the HIL link protocol (docs/PROTOCOL.md).

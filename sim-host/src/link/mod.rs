@@ -8,7 +8,7 @@ pub mod transport;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use controller::node::NodeConfig;
+use controller_node::NodeConfig;
 
 pub use host::{HostLink, Stats, Wire};
 use inject::Injector;
@@ -266,7 +266,7 @@ fn steps_of(scenario: &Scenario) -> u64 {
     (scenario.duration / scenario.controller.dt).round() as u64 + 1
 }
 
-/// Opens a loopback link (a [`controller::node::Node`] in this process on the simulated
+/// Opens a loopback link (a [`controller_node::Node`] in this process on the simulated
 /// clock), with explicit settings.
 pub fn open_loopback(
     options: &LinkOptions,

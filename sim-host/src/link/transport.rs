@@ -6,7 +6,7 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::Duration;
 
-use controller::node::{Clock, Node, NodeConfig};
+use controller_node::{Clock, Node, NodeConfig};
 use controller::Config;
 
 /// A full-duplex byte stream to a controller node.

@@ -26,6 +26,8 @@
 //! `watchdog_us`: the controller is commanded Safe (zero torques), `Faults::WATCHDOG`
 //! is raised in the next answer and the `WATCHDOG` status flag stays set until Reset.
 
+#![no_std]
+
 use hil_protocol::message::{capability, status_flags};
 use hil_protocol::{
     ActuatorCommand, ConfigAck, ConfigEntry, Counters, DecodeError, Decoder, Encoder, Frame,
@@ -33,11 +35,11 @@ use hil_protocol::{
     SeqCheck, Telemetry as WireTelemetry, MAX_WIRE_FRAME_LEN, PROTOCOL_VERSION,
 };
 
-use crate::config::{Config, ConfigError};
-use crate::config_keys::{self, KeyError};
-use crate::controller::{Command, Controller, Mode, Output, ReconfigureError, Sensors};
-use crate::faults::Faults;
-use crate::real::Real;
+use controller::config::{Config, ConfigError};
+use controller::config_keys::{self, KeyError};
+use controller::controller::{Command, Controller, Mode, Output, ReconfigureError, Sensors};
+use controller::faults::Faults;
+use controller::real::Real;
 
 /// The caller's monotonic clock, microseconds since an arbitrary epoch.
 pub type Clock = u64;
