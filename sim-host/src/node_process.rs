@@ -1,5 +1,5 @@
 //! The controller node as a std process (`controller-node`, and `sim-host node`): the
-//! no_std controller behind the HIL link protocol, the same `controller::node::Node` the
+//! no_std controller behind the HIL link protocol, the same `controller_node::Node` the
 //! firmware runs, minus the UART driver.
 //!
 //! Transports: `--stdio` (stdin/stdout: `sim-host run --link pipe` starts it so),
@@ -14,7 +14,7 @@ use std::io::Write;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-use controller::node::{Node, NodeConfig};
+use controller_node::{Node, NodeConfig};
 use controller::{Config, Mode};
 
 use crate::console::warn;
