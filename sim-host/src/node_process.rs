@@ -14,8 +14,8 @@ use std::io::Write;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-use controller_node::{Node, NodeConfig};
 use controller::{Config, Mode};
+use controller_node::{Node, NodeConfig};
 
 use crate::console::warn;
 use crate::link::transport::{drain_bounded, reader_thread};

@@ -474,9 +474,13 @@ fn check_exits_1_when_a_claim_fails_and_usage_errors_exit_2() -> R {
 
 #[test]
 fn pipe_finds_its_node_without_a_second_binary() -> R {
-    // `sim-host run --link pipe` runs `sim-host node --stdio`: nothing else to build.
+    // `sim-host run --link pipe` runs `sim-host node --stdio`: nothing else to build. The
+    // executable is copied alone into an empty folder (as `cargo run -p sim-host` builds
+    // only it), so no `controller-node` can be found beside it.
     let dir = scratch("pipe");
-    let f = Command::new(SIM_HOST)
+    let alone = dir.join("sim-host");
+    std::fs::copy(SIM_HOST, &alone).map_err(|e| e.to_string())?;
+    let f = Command::new(&alone)
         .args(["run", "--quiet", "--duration", "0.05", "--link", "pipe"])
         .current_dir(&dir)
         .env_remove("CONTROLLER_NODE")
