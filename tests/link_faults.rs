@@ -190,3 +190,61 @@ fn the_inject_grammar_refuses_what_it_does_not_know() {
     assert_eq!(s.wire, sim_host::link::Wire::F32);
     assert_eq!((f.corrupt, f.seed), (0.5, 9));
 }
+
+#[test]
+fn a_delay_on_the_loopback_is_refused_up_front_with_the_links_that_take_it() {
+    let scenario = Scenario {
+        duration: 0.1,
+        ..Scenario::default()
+    };
+    let opts = LinkOptions {
+        spec: LinkSpec::Loopback,
+        record: None,
+        inject: Some("delay=0.5,delay_ms=5".to_owned()),
+        paced: false,
+    };
+    let (settings, faults) = link::parse_inject(opts.inject.as_deref(), &opts.spec, false).unwrap();
+    let err = link::open_loopback(&opts, settings, faults, &scenario).unwrap_err();
+    assert!(
+        err.contains("delay") && err.contains("loopback") && err.contains("--link pipe"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_node_with_other_built_in_settings_runs_the_ones_the_host_uploads() {
+    use controller::node::NodeConfig;
+    use sim_host::link::inject::Injector;
+    use sim_host::link::{HostLink, Loopback};
+    // The node's built-in settings are the standalone node's (telemetry every 10 steps,
+    // watchdog 5 ms, heartbeat 1 s, max step jump 1000); the host's loopback defaults
+    // differ (telemetry every step, heartbeat 100 ms) and it asks for a jump bound of 200.
+    let scenario = Scenario {
+        duration: 0.5,
+        ..Scenario::default()
+    };
+    let (mut settings, faults) =
+        link::parse_inject(Some("max_step_jump=200"), &LinkSpec::Loopback, false).unwrap();
+    settings.steps = 501;
+    let node = Loopback::new(NodeConfig::default()).unwrap();
+    let mut l = HostLink::new(
+        "loopback",
+        node,
+        settings.clone(),
+        false,
+        Injector::new(faults),
+        None,
+        scenario.controller,
+    )
+    .unwrap();
+    l.setup().unwrap();
+    assert_eq!(*l.transport().node().node_config(), settings.node_config());
+    let run = fly(&scenario, &mut l, |_, _| {}).unwrap();
+    let s = *l.stats();
+    assert_eq!(run.rows.len(), 501);
+    assert_eq!(
+        (s.answered, s.telemetry_received, s.telemetry_missing),
+        (501, 501, 0)
+    );
+    assert_eq!(s.watchdog_answers, 0);
+}

@@ -50,6 +50,13 @@ impl Host {
     fn hello(&mut self) -> Vec<Message> {
         self.send(&hello(PROTOCOL_VERSION)).1
     }
+    /// Hello and an empty commit: the configuration in force, sensor frames served.
+    fn session(&mut self) {
+        assert!(matches!(self.hello().as_slice(), [Message::HelloAck(_)]));
+        let (_, m) = self.send(&Message::ConfigCommit(ConfigCommit { count: 0 }));
+        assert!(matches!(m.as_slice(), [Message::ConfigAck(_)]), "{m:?}");
+        assert!(self.node.ready());
+    }
     fn sensors(&mut self, k: u32) -> Vec<Message> {
         let s = sensors(k);
         self.send(&Message::SensorFrameF64(SensorFrame {
@@ -86,6 +93,7 @@ fn quiet() -> NodeConfig {
         watchdog_us: 5_000,
         telemetry_every: 0,
         heartbeat_every_us: 0,
+        max_step_jump: controller::node::DEFAULT_MAX_STEP_JUMP,
         f64_frames: true,
         build_id: 42,
     }
@@ -120,7 +128,7 @@ fn hello_is_answered_and_a_foreign_version_is_refused() {
 #[test]
 fn configuration_is_staged_acked_and_applied_on_commit() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     let mut want = Config::<f64>::paper();
     want.funnel.mu0 = 0.7;
     want.law = controller::LawKind::Pd;
@@ -158,13 +166,14 @@ fn configuration_is_staged_acked_and_applied_on_commit() {
     let (_, m) = h.send(&Message::ConfigCommit(ConfigCommit { count }));
     assert!(matches!(m.as_slice(), [Message::ConfigAck(_)]), "{m:?}");
     assert_eq!(*h.node.controller().config(), want);
-    assert_eq!(h.node.counters().commits, 1);
+    // The session's first (empty) commit and this one.
+    assert_eq!(h.node.counters().commits, 2);
 }
 
 #[test]
 fn configuration_refusal_reasons() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     let set = |key: u16, value: f64| Message::ConfigSet(ConfigEntry { key, value });
     assert_eq!(
         nack_reason(&h.send(&set(0xBEEF, 1.0)).1),
@@ -242,7 +251,7 @@ fn configuration_refusal_reasons() {
 #[test]
 fn sensor_frames_are_answered_in_their_precision_like_the_controller_itself() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     let mut c = Controller::new(Config::<f64>::paper()).unwrap();
     for k in 0..1700u32 {
         let want = c.step(&sensors(k));
@@ -275,7 +284,7 @@ fn sensor_frames_are_answered_in_their_precision_like_the_controller_itself() {
 #[test]
 fn a_repeated_step_gets_the_same_answer_without_stepping_and_an_old_one_is_ignored() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     let a = h.sensors(0);
     let b = h.sensors(1);
     let again = h.sensors(1);
@@ -289,7 +298,7 @@ fn a_repeated_step_gets_the_same_answer_without_stepping_and_an_old_one_is_ignor
 #[test]
 fn the_watchdog_trips_after_its_timeout_and_the_next_answer_says_so() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     // Not armed before the first sensor frame.
     assert!(h.tick(1_000_000).is_empty());
     for k in 0..1600u32 {
@@ -340,7 +349,7 @@ fn telemetry_every_n_steps_heartbeats_periodic_and_on_garbage() {
         heartbeat_every_us: 10_000,
         ..quiet()
     });
-    h.hello();
+    h.session();
     let mut tel = 0;
     for k in 0..12u32 {
         let m = h.sensors(k);
@@ -368,7 +377,7 @@ fn telemetry_every_n_steps_heartbeats_periodic_and_on_garbage() {
 #[test]
 fn mode_commands_reach_the_controller_and_hello_while_active_is_busy() {
     let mut h = Host::new(quiet());
-    h.hello();
+    h.session();
     let mut cfg = Config::<f64>::paper();
     cfg.auto_enable = false;
     h.send(&Message::ConfigSet(ConfigEntry {
@@ -393,4 +402,245 @@ fn mode_commands_reach_the_controller_and_hello_while_active_is_busy() {
     // Frames the node never accepts.
     let m = h.send(&Message::Telemetry(Default::default())).1;
     assert_eq!(nack_reason(&m), NackReason::Unsupported);
+}
+
+fn nack_of(m: &[Message]) -> (u8, NackReason) {
+    match m {
+        [Message::Nack(n)] => (n.ref_type, n.reason),
+        other => panic!("expected one Nack, got {other:?}"),
+    }
+}
+
+#[test]
+fn sensor_frames_are_refused_until_hello_and_a_committed_configuration() {
+    let mut h = Host::new(quiet());
+    let f64_frame = MessageType::SensorFrameF64 as u8;
+    // No session: refused with a reason, never stepped, the watchdog not armed.
+    assert_eq!(
+        nack_of(&h.sensors(0)),
+        (f64_frame, NackReason::NotInThisMode)
+    );
+    let set = Message::ConfigSet(ConfigEntry {
+        key: 0x0400,
+        value: 0.6,
+    });
+    assert_eq!(nack_reason(&h.send(&set).1), NackReason::NotInThisMode);
+    assert_eq!(
+        nack_reason(&h.send(&Message::ConfigCommit(ConfigCommit { count: 0 })).1),
+        NackReason::NotInThisMode
+    );
+    // Hello alone is not enough.
+    assert!(matches!(h.hello().as_slice(), [Message::HelloAck(_)]));
+    assert!(!h.node.ready());
+    for k in 0..1600 {
+        assert_eq!(
+            nack_of(&h.sensors(k)),
+            (f64_frame, NackReason::NotInThisMode)
+        );
+    }
+    let c = *h.node.counters();
+    assert_eq!((c.steps, c.unconfigured, c.actuator_sent), (0, 1601, 0));
+    assert_eq!(h.node.last_k(), None);
+    assert_eq!(h.node.controller().mode(), Mode::Standby);
+    assert!(
+        h.tick(10_000_000).is_empty(),
+        "watchdog armed by a refused frame"
+    );
+    // Committed: served.
+    let (_, m) = h.send(&Message::ConfigCommit(ConfigCommit { count: 0 }));
+    assert!(matches!(m.as_slice(), [Message::ConfigAck(_)]), "{m:?}");
+    assert!(matches!(h.sensors(0).as_slice(), [Message::ActuatorCommandF64(a)] if a.k == 0));
+    // A new Hello closes the served session until the next commit.
+    h.send(&Message::ModeCommand(WireMode::Disable));
+    assert!(matches!(h.hello().as_slice(), [Message::HelloAck(_)]));
+    assert_eq!(
+        nack_of(&h.sensors(0)),
+        (f64_frame, NackReason::NotInThisMode)
+    );
+    assert_eq!(h.node.counters().steps, 1);
+}
+
+#[test]
+fn an_implausible_step_index_is_refused_and_never_reaches_the_controller() {
+    // The defect: stepped directly, a first frame with k = 2^32 - 1 is at the end of the
+    // mission; the controller enables in the docking stage and commands kilonewton metres.
+    let mut bare = Controller::new(Config::<f64>::paper()).unwrap();
+    let o = bare.step(&Sensors {
+        t: f64::from(u32::MAX) * 1e-3,
+        ..sensors(0)
+    });
+    assert!(o.status.enabled());
+    assert!(
+        o.torques.iter().any(|t| t.abs() > 1000.0),
+        "{:?}",
+        o.torques
+    );
+
+    let mut h = Host::new(quiet());
+    h.session();
+    let jump = controller::node::DEFAULT_MAX_STEP_JUMP;
+    let f64_frame = MessageType::SensorFrameF64 as u8;
+    // First frame of a session: k < max_step_jump.
+    for k in [u32::MAX, jump] {
+        assert_eq!(nack_of(&h.sensors(k)), (f64_frame, NackReason::OutOfRange));
+    }
+    assert_eq!(h.node.counters().steps, 0);
+    assert_eq!(h.node.controller().mode(), Mode::Standby);
+    assert_eq!(h.node.last_k(), None);
+    h.now = 1_000;
+    assert!(
+        matches!(h.sensors(jump - 1).as_slice(), [Message::ActuatorCommandF64(a)] if a.k == jump - 1)
+    );
+    // Later frames: at most max_step_jump ahead of the last one served.
+    let last = 2 * jump - 1;
+    assert!(matches!(h.sensors(last).as_slice(), [Message::ActuatorCommandF64(a)] if a.k == last));
+    // Refused frames do not feed the watchdog either.
+    for (i, k) in [last + jump + 1, u32::MAX].into_iter().enumerate() {
+        h.now = 1_000 + 1_000 * (i as u64 + 1);
+        assert_eq!(nack_of(&h.sensors(k)), (f64_frame, NackReason::OutOfRange));
+    }
+    assert_eq!(h.node.last_k(), Some(last));
+    let c = *h.node.counters();
+    assert_eq!((c.steps, c.implausible_k), (2, 4));
+    let m = h.tick(1_000 + 5_000);
+    assert!(matches!(m.as_slice(), [Message::Heartbeat(_)]), "{m:?}");
+    assert!(h.node.watchdog_tripped());
+
+    // Configurable in NodeConfig.
+    let mut h = Host::new(NodeConfig {
+        max_step_jump: 3,
+        ..quiet()
+    });
+    h.session();
+    assert_eq!(nack_reason(&h.sensors(3)), NackReason::OutOfRange);
+    assert!(matches!(
+        h.sensors(2).as_slice(),
+        [Message::ActuatorCommandF64(_)]
+    ));
+    assert_eq!(nack_reason(&h.sensors(6)), NackReason::OutOfRange);
+    assert!(matches!(
+        h.sensors(5).as_slice(),
+        [Message::ActuatorCommandF64(_)]
+    ));
+}
+
+fn batch_of(entries: &[(u16, f64)]) -> Message {
+    let mut b = ConfigSetBatch::default();
+    for &(key, value) in entries {
+        b.entries.push(ConfigEntry { key, value }).unwrap();
+    }
+    Message::ConfigSetBatch(b)
+}
+
+#[test]
+fn node_settings_are_negotiated_with_the_configuration_or_refused_out_of_range() {
+    use controller::node::node_keys::{
+        self, HEARTBEAT_PERIOD, MAX_STEP_JUMP, TELEMETRY_EVERY, WATCHDOG,
+    };
+    // The standalone node's built-in settings.
+    let builtin = NodeConfig::default();
+    let mut h = Host::new(builtin);
+    h.hello();
+    let want = [
+        (WATCHDOG, 0.25),
+        (TELEMETRY_EVERY, 1.0),
+        (HEARTBEAT_PERIOD, 0.1),
+        (MAX_STEP_JUMP, 50.0),
+    ];
+    assert!(matches!(
+        h.send(&batch_of(&want)).1.as_slice(),
+        [Message::ConfigAck(_)]
+    ));
+    assert_eq!(*h.node.node_config(), builtin, "staged, not yet in force");
+    let (_, m) = h.send(&Message::ConfigCommit(ConfigCommit { count: 4 }));
+    assert!(matches!(m.as_slice(), [Message::ConfigAck(_)]), "{m:?}");
+    let n = *h.node.node_config();
+    assert_eq!(
+        (
+            n.watchdog_us,
+            n.telemetry_every,
+            n.heartbeat_every_us,
+            n.max_step_jump
+        ),
+        (250_000, 1, 100_000, 50)
+    );
+    for (key, value) in want {
+        assert_eq!(node_keys::get(&n, key), Some(value));
+    }
+    // In force: telemetry every step, the watchdog at 250 ms.
+    for k in 0..3 {
+        h.now = u64::from(k) * 1000;
+        let m = h.sensors(k);
+        assert!(
+            matches!(m.as_slice(), [Message::ActuatorCommandF64(_), Message::Telemetry(t)] if t.k == k),
+            "{m:?}"
+        );
+    }
+    assert!(h
+        .tick(2_000 + 249_999)
+        .iter()
+        .all(|m| !matches!(m, Message::Heartbeat(_)) || !h.node.watchdog_tripped()));
+    assert!(!h.node.watchdog_tripped());
+    h.tick(2_000 + 250_000);
+    assert!(h.node.watchdog_tripped());
+    // Out of range, non-finite, not an integer: refused with the reason, nothing staged.
+    for (key, value, reason) in [
+        (WATCHDOG, -0.001, NackReason::OutOfRange),
+        (WATCHDOG, 0.0005, NackReason::OutOfRange),
+        (WATCHDOG, 11.0, NackReason::OutOfRange),
+        (WATCHDOG, f64::NAN, NackReason::NonFinite),
+        (TELEMETRY_EVERY, 1.5, NackReason::OutOfRange),
+        (TELEMETRY_EVERY, -1.0, NackReason::OutOfRange),
+        (TELEMETRY_EVERY, 5e9, NackReason::OutOfRange),
+        (HEARTBEAT_PERIOD, 0.001, NackReason::OutOfRange),
+        (HEARTBEAT_PERIOD, f64::INFINITY, NackReason::NonFinite),
+        (MAX_STEP_JUMP, 0.0, NackReason::OutOfRange),
+        (0xF0FF, 1.0, NackReason::UnknownKey),
+    ] {
+        let m = h.send(&batch_of(&[(0x0400, 0.6), (key, value)])).1;
+        assert_eq!(nack_reason(&m), reason, "{key:#06x} = {value}");
+        assert_eq!(h.node.staged(), 0);
+    }
+    // 0 switches the watchdog and the periodic heartbeat off.
+    h.send(&Message::ModeCommand(WireMode::Reset));
+    h.send(&batch_of(&[(WATCHDOG, 0.0), (HEARTBEAT_PERIOD, 0.0)]));
+    h.send(&Message::ConfigCommit(ConfigCommit { count: 2 }));
+    assert_eq!(
+        (
+            h.node.node_config().watchdog_us,
+            h.node.node_config().heartbeat_every_us
+        ),
+        (0, 0)
+    );
+    // A new session starts from the built-in settings again.
+    h.hello();
+    assert_eq!(*h.node.node_config(), builtin);
+}
+
+#[test]
+fn a_batch_staged_twice_by_a_retransmission_is_counted_once() {
+    // A ConfigAck lost or late (delay beyond the host's retry period): the host sends the
+    // batch again and the node stages it twice; the commit counts distinct keys.
+    let mut h = Host::new(quiet());
+    h.hello();
+    let b = batch_of(&[(0x0400, 0.6), (0x0401, 0.02)]);
+    h.send(&b);
+    h.send(&b);
+    assert_eq!(h.node.staged(), 2);
+    let (_, m) = h.send(&Message::ConfigCommit(ConfigCommit { count: 2 }));
+    assert!(matches!(m.as_slice(), [Message::ConfigAck(_)]), "{m:?}");
+    assert_eq!(h.node.controller().config().funnel.mu0, 0.6);
+    assert_eq!(h.node.controller().config().funnel.mu_inf, 0.02);
+}
+
+#[test]
+fn the_icd_lists_the_node_keys() {
+    use controller::node::node_keys;
+    let doc = include_str!("../docs/PROTOCOL.md");
+    for (key, name) in node_keys::KEYS.iter().zip(node_keys::NAMES) {
+        assert!(
+            doc.contains(&format!("| `{key:#06x}` | `{name}` |")),
+            "{name} missing from PROTOCOL.md §14.1"
+        );
+    }
 }

@@ -14,17 +14,23 @@
 //! a receiver whose previous frame lost its delimiter loses only that frame.
 //!
 //! Behaviour (PROTOCOL.md §15): Hello answers HelloAck (or Nack VersionMismatch, or Nack
-//! Busy while Active) and starts a session with a fresh controller; ConfigSet and
-//! ConfigSetBatch stage values (ConfigAck, or Nack UnknownKey / NonFinite / OutOfRange,
-//! the batch then ignored entirely); ConfigCommit validates and applies them (ConfigAck,
-//! or Nack Inconsistent / Busy); ModeCommand goes to [`Controller::command`]; each
-//! SensorFrame with a new step `k` is one [`Controller::step`], answered by an
-//! ActuatorCommand of the same precision (f32 frame, f32 answer; f64 frame, f64
-//! answer) and, every `telemetry_every` steps, a Telemetry frame; a repeat of the last
-//! `k` (the host retransmitting after a loss) is answered with the same command again
-//! without stepping; an older `k` is ignored. No new sensor frame within
-//! `watchdog_us`: the controller is commanded Safe (zero torques), `Faults::WATCHDOG`
-//! is raised in the next answer and the `WATCHDOG` status flag stays set until Reset.
+//! Busy while Active) and starts a session with a fresh controller and the node's
+//! built-in settings; ConfigSet and ConfigSetBatch stage values, controller keys and the
+//! node's own keys ([`node_keys`]) alike (ConfigAck, or Nack UnknownKey / NonFinite /
+//! OutOfRange, the batch then ignored entirely; NotInThisMode before Hello);
+//! ConfigCommit validates and applies them atomically (ConfigAck, or Nack Inconsistent /
+//! Busy); ModeCommand goes to [`Controller::command`]. Sensor frames are served only in a
+//! session with a committed configuration (else Nack NotInThisMode) and only when their
+//! step index is plausible: at most [`NodeConfig::max_step_jump`] ahead of the last one
+//! (of −1 for the first frame of a session; else Nack OutOfRange); a refused frame never
+//! reaches the controller nor feeds the watchdog. Each served SensorFrame with a new step
+//! `k` is one [`Controller::step`], answered by an ActuatorCommand of the same precision
+//! (f32 frame, f32 answer; f64 frame, f64 answer) and, every `telemetry_every` steps, a
+//! Telemetry frame; a repeat of the last `k` (the host retransmitting after a loss) is
+//! answered with the same command again without stepping; an older `k` is ignored. No new
+//! sensor frame within `watchdog_us`: the controller is commanded Safe (zero torques),
+//! `Faults::WATCHDOG` is raised in the next answer and the `WATCHDOG` status flag stays
+//! set until Reset.
 
 use hil_protocol::message::{capability, status_flags};
 use hil_protocol::{
@@ -34,7 +40,7 @@ use hil_protocol::{
 };
 
 use crate::config::{Config, ConfigError};
-use crate::config_keys::{self, KeyError};
+use crate::config_keys::{self, KeyError, KEY_COUNT};
 use crate::controller::{Command, Controller, Mode, Output, ReconfigureError, Sensors};
 use crate::faults::Faults;
 use crate::real::Real;
@@ -53,6 +59,12 @@ pub struct NodeConfig {
     /// Heartbeat period (µs of [`Clock`]); 0 = only on events (rejected frames, watchdog,
     /// a heartbeat from the host).
     pub heartbeat_every_us: u64,
+    /// Plausible step index: a sensor frame is served only when its `k` is at most this
+    /// many steps ahead of the last `k` served (of −1 for the first frame of a session, so
+    /// the first `k` must be below it). A bigger jump means a host bug or a foreign
+    /// stream, never a loss the host rides through: the controller's time is `k · dt`, and
+    /// a jump to `k = 2³² − 1` would put it at the end of the mission in one step.
+    pub max_step_jump: u32,
     /// Accept the f64 frame variants (a UART build may refuse them: Nack Unsupported).
     pub f64_frames: bool,
     /// Build identifier sent in HelloAck.
@@ -65,10 +77,123 @@ impl Default for NodeConfig {
             watchdog_us: 5_000,
             telemetry_every: 10,
             heartbeat_every_us: 1_000_000,
+            max_step_jump: DEFAULT_MAX_STEP_JUMP,
             f64_frames: true,
             build_id: 0,
         }
     }
+}
+
+/// Default [`NodeConfig::max_step_jump`]: 1000 steps (1 s at the paper's 1 kHz), ten
+/// times the longest link cut the system tests ride through, far below a stage of the
+/// mission (the first frame must have `k < 1000`: before the paper's motor start at 1.5 s).
+pub const DEFAULT_MAX_STEP_JUMP: u32 = 1000;
+
+/// Keys of the node's own settings (PROTOCOL.md §14.1), uploaded with the controller's
+/// configuration and applied by the same ConfigCommit, so host and node agree on them
+/// whatever the node's built-in defaults (a Hello restores those). Values in SI units.
+pub mod node_keys {
+    use super::{KeyError, NodeConfig};
+
+    /// [`NodeConfig::watchdog_us`], in s: 0 (off) or 0.001 ..= 10.
+    pub const WATCHDOG: u16 = 0xF000;
+    /// [`NodeConfig::telemetry_every`], integer steps: 0 (off) ..= 2³² − 1.
+    pub const TELEMETRY_EVERY: u16 = 0xF001;
+    /// [`NodeConfig::heartbeat_every_us`], in s: 0 (on events only) or 0.01 ..= 3600.
+    pub const HEARTBEAT_PERIOD: u16 = 0xF002;
+    /// [`NodeConfig::max_step_jump`], integer steps: 1 ..= 2³² − 1.
+    pub const MAX_STEP_JUMP: u16 = 0xF003;
+
+    /// Every node key, in order.
+    pub const KEYS: [u16; 4] = [WATCHDOG, TELEMETRY_EVERY, HEARTBEAT_PERIOD, MAX_STEP_JUMP];
+    /// Their names, as in PROTOCOL.md.
+    pub const NAMES: [&str; 4] = [
+        "node.watchdog",
+        "node.telemetry_every",
+        "node.heartbeat_period",
+        "node.max_step_jump",
+    ];
+
+    /// Position of `key` in [`KEYS`].
+    pub fn index_of(key: u16) -> Option<usize> {
+        KEYS.iter().position(|k| *k == key)
+    }
+
+    /// The name of a node key.
+    pub fn name(key: u16) -> Option<&'static str> {
+        index_of(key).and_then(|i| NAMES.get(i).copied())
+    }
+
+    fn seconds_us(v: f64, min: f64, max: f64) -> Result<u64, KeyError> {
+        if !v.is_finite() {
+            return Err(KeyError::NonFinite);
+        }
+        if v == 0.0 {
+            return Ok(0);
+        }
+        if !(min..=max).contains(&v) {
+            return Err(KeyError::OutOfRange);
+        }
+        // In range, so the product fits a u64.
+        Ok(libm::round(v * 1e6) as u64)
+    }
+
+    fn count(v: f64, min: f64) -> Result<u32, KeyError> {
+        if !v.is_finite() {
+            return Err(KeyError::NonFinite);
+        }
+        if v < min || v > f64::from(u32::MAX) || libm::trunc(v) != v {
+            return Err(KeyError::OutOfRange);
+        }
+        Ok(v as u32)
+    }
+
+    /// Sets a node key in `cfg`.
+    pub fn set(cfg: &mut NodeConfig, key: u16, value: f64) -> Result<(), KeyError> {
+        match key {
+            WATCHDOG => cfg.watchdog_us = seconds_us(value, 0.001, 10.0)?,
+            TELEMETRY_EVERY => cfg.telemetry_every = count(value, 0.0)?,
+            HEARTBEAT_PERIOD => cfg.heartbeat_every_us = seconds_us(value, 0.01, 3600.0)?,
+            MAX_STEP_JUMP => cfg.max_step_jump = count(value, 1.0)?,
+            _ => return Err(KeyError::UnknownKey),
+        }
+        Ok(())
+    }
+
+    /// The value of a node key in `cfg` (SI units).
+    pub fn get(cfg: &NodeConfig, key: u16) -> Option<f64> {
+        Some(match key {
+            WATCHDOG => cfg.watchdog_us as f64 / 1e6,
+            TELEMETRY_EVERY => f64::from(cfg.telemetry_every),
+            HEARTBEAT_PERIOD => cfg.heartbeat_every_us as f64 / 1e6,
+            MAX_STEP_JUMP => f64::from(cfg.max_step_jump),
+            _ => return None,
+        })
+    }
+}
+
+/// Bits marking which keys (controller keys, then node keys) were staged since the last
+/// commit: ConfigCommit `count` is the number of distinct keys, so a batch staged twice
+/// (a retransmission after a lost or late ConfigAck) changes nothing.
+const MARK_WORDS: usize = 4;
+const _: () = assert!(KEY_COUNT + node_keys::KEYS.len() <= 32 * MARK_WORDS);
+
+fn mark_of(key: u16) -> Option<usize> {
+    match node_keys::index_of(key) {
+        Some(i) => Some(KEY_COUNT + i),
+        None => config_keys::index_of(key),
+    }
+}
+
+/// Where a session is: sensor frames are served only when `Ready`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Session {
+    /// No Hello answered yet.
+    Closed,
+    /// HelloAck sent, no configuration committed in this session yet.
+    Open,
+    /// A configuration was committed in this session.
+    Ready,
 }
 
 /// What the node did, one saturating counter per event.
@@ -84,6 +209,10 @@ pub struct NodeCounters {
     pub repeats: u32,
     /// Sensor frames older than the last `k`: ignored.
     pub stale: u32,
+    /// Sensor frames refused before Hello and a committed configuration (Nack NotInThisMode).
+    pub unconfigured: u32,
+    /// Sensor frames refused for an implausible step index (Nack OutOfRange).
+    pub implausible_k: u32,
     /// Frames repeating the previous sequence number (link duplicates): ignored.
     pub duplicates: u32,
     /// Configuration entries staged.
@@ -127,10 +256,18 @@ pub struct Node<T: Real> {
     controller: Controller<T>,
     pending: Config<T>,
     staged: u16,
+    /// Which keys are staged (see [`MARK_WORDS`]).
+    marks: [u32; MARK_WORDS],
     last_config_error: Option<ConfigError>,
     decoder: Decoder,
     encoder: Encoder,
+    /// Node settings in force.
     cfg: NodeConfig,
+    /// The built-in node settings (given to [`Node::new`]), restored by Hello.
+    defaults: NodeConfig,
+    /// Node settings staged with the configuration.
+    pending_node: NodeConfig,
+    session: Session,
     last_k: Option<u32>,
     answer: Option<Answer>,
     last_frame_at: Option<Clock>,
@@ -169,10 +306,14 @@ impl<T: Real> Node<T> {
             pending: *controller.config(),
             controller,
             staged: 0,
+            marks: [0; MARK_WORDS],
             last_config_error: None,
             decoder: Decoder::new(),
             encoder: Encoder::new(),
             cfg: node,
+            defaults: node,
+            pending_node: node,
+            session: Session::Closed,
             last_k: None,
             answer: None,
             last_frame_at: None,
@@ -197,9 +338,15 @@ impl<T: Real> Node<T> {
         &self.controller
     }
 
-    /// The node settings.
+    /// The node settings in force.
     pub fn node_config(&self) -> &NodeConfig {
         &self.cfg
+    }
+
+    /// Whether sensor frames are served: a Hello was answered and a configuration
+    /// committed since.
+    pub fn ready(&self) -> bool {
+        self.session == Session::Ready
     }
 
     /// What the node did.
@@ -227,7 +374,7 @@ impl<T: Real> Node<T> {
         self.last_k
     }
 
-    /// Entries staged since the last commit.
+    /// Distinct keys staged since the last commit.
     pub fn staged(&self) -> u16 {
         self.staged
     }
@@ -342,6 +489,7 @@ impl<T: Real> Node<T> {
             Message::ModeCommand(m) => self.on_mode(m),
             Message::SensorFrameF32(s) => self.on_sensors(
                 now,
+                &h,
                 Received {
                     k: s.k,
                     q: s.q.map(f64::from),
@@ -359,6 +507,7 @@ impl<T: Real> Node<T> {
                 }
                 self.on_sensors(
                     now,
+                    &h,
                     Received {
                         k: s.k,
                         q: s.q,
@@ -393,12 +542,14 @@ impl<T: Real> Node<T> {
             self.nack(h, NackReason::Busy, out);
             return;
         }
-        // A new session: a fresh controller with the configuration in force.
+        // A new session: a fresh controller with the configuration in force, the node's
+        // built-in settings (each session negotiates its own), nothing staged.
         if let Ok(fresh) = Controller::new(*self.controller.config()) {
             self.controller = fresh;
         }
-        self.pending = *self.controller.config();
-        self.staged = 0;
+        self.cfg = self.defaults;
+        self.discard_staged();
+        self.session = Session::Open;
         self.last_k = None;
         self.answer = None;
         self.last_frame_at = None;
@@ -421,9 +572,20 @@ impl<T: Real> Node<T> {
     }
 
     fn on_config<F: FnMut(&[u8])>(&mut self, h: &Header, entries: &[ConfigEntry], out: &mut F) {
+        if self.session == Session::Closed {
+            self.nack(h, NackReason::NotInThisMode, out);
+            return;
+        }
         let mut scratch = self.pending;
+        let mut scratch_node = self.pending_node;
+        let mut marks = self.marks;
         for e in entries {
-            if let Err(err) = config_keys::set(&mut scratch, e.key, e.value) {
+            let set = if node_keys::index_of(e.key).is_some() {
+                node_keys::set(&mut scratch_node, e.key, e.value)
+            } else {
+                config_keys::set(&mut scratch, e.key, e.value)
+            };
+            if let Err(err) = set {
                 let reason = match err {
                     KeyError::UnknownKey => NackReason::UnknownKey,
                     KeyError::NonFinite => NackReason::NonFinite,
@@ -432,21 +594,36 @@ impl<T: Real> Node<T> {
                 self.nack(h, reason, out);
                 return;
             }
+            if let Some(i) = mark_of(e.key) {
+                if let Some(w) = marks.get_mut(i / 32) {
+                    *w |= 1 << (i % 32);
+                }
+            }
         }
         self.pending = scratch;
+        self.pending_node = scratch_node;
+        self.marks = marks;
+        // At most 128 keys.
+        let distinct: u32 = marks.iter().map(|w| w.count_ones()).sum();
+        self.staged = u16::try_from(distinct).unwrap_or(u16::MAX);
         // At most 16 entries per frame.
-        let n = u16::try_from(entries.len()).unwrap_or(u16::MAX);
-        self.staged = self.staged.saturating_add(n);
-        self.counters.config_entries = self.counters.config_entries.saturating_add(u32::from(n));
+        let n = u32::try_from(entries.len()).unwrap_or(u32::MAX);
+        self.counters.config_entries = self.counters.config_entries.saturating_add(n);
         self.ack(h, out);
     }
 
     fn discard_staged(&mut self) {
         self.pending = *self.controller.config();
+        self.pending_node = self.cfg;
         self.staged = 0;
+        self.marks = [0; MARK_WORDS];
     }
 
     fn on_commit<F: FnMut(&[u8])>(&mut self, h: &Header, count: u16, out: &mut F) {
+        if self.session == Session::Closed {
+            self.nack(h, NackReason::NotInThisMode, out);
+            return;
+        }
         if count != self.staged {
             // Entries were lost or repeated: the host uploads again.
             self.discard_staged();
@@ -455,7 +632,9 @@ impl<T: Real> Node<T> {
         }
         match self.controller.reconfigure(self.pending) {
             Ok(()) => {
-                self.staged = 0;
+                self.cfg = self.pending_node;
+                self.discard_staged();
+                self.session = Session::Ready;
                 self.last_config_error = None;
                 inc(&mut self.counters.commits);
                 self.ack(h, out);
@@ -487,7 +666,12 @@ impl<T: Real> Node<T> {
         }
     }
 
-    fn on_sensors<F: FnMut(&[u8])>(&mut self, now: Clock, s: Received, out: &mut F) {
+    fn on_sensors<F: FnMut(&[u8])>(&mut self, now: Clock, h: &Header, s: Received, out: &mut F) {
+        if self.session != Session::Ready {
+            inc(&mut self.counters.unconfigured);
+            self.nack(h, NackReason::NotInThisMode, out);
+            return;
+        }
         if let Some(last) = self.last_k {
             if s.k == last {
                 inc(&mut self.counters.repeats);
@@ -500,6 +684,16 @@ impl<T: Real> Node<T> {
                 inc(&mut self.counters.stale);
                 return;
             }
+        }
+        // Steps ahead of the last one served (of -1 before the first).
+        let jump = match self.last_k {
+            Some(last) => u64::from(s.k).saturating_sub(u64::from(last)),
+            None => u64::from(s.k) + 1,
+        };
+        if jump > u64::from(self.cfg.max_step_jump) {
+            inc(&mut self.counters.implausible_k);
+            self.nack(h, NackReason::OutOfRange, out);
+            return;
         }
         let c = |v: f64| -> T { nalgebra::convert(v) };
         let sensors = Sensors {

@@ -101,3 +101,103 @@ fn pipe_refuses_a_missing_node_with_a_clear_error() {
     let err = link::open_stream(&opts, settings, faults, &scenario).unwrap_err();
     assert!(err.contains("cannot start"), "{err}");
 }
+
+/// Kills the node started by a test when the test ends, pass or fail.
+struct Reaped(std::process::Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_standalone_tcp_node_with_its_own_defaults_runs_the_hosts_settings() {
+    use std::io::Read;
+    // The node as a user starts it: its built-in defaults (watchdog 5 ms, telemetry every
+    // 10 steps, heartbeat 1 s), unlike what the host expects of a TCP link.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .unwrap()
+        .port();
+    let addr = format!("127.0.0.1:{port}");
+    let mut node = Reaped(
+        std::process::Command::new(env!("CARGO_BIN_EXE_controller-node"))
+            .args(["--tcp-listen", &addr])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let scenario = Scenario {
+        duration: 0.5,
+        ..Scenario::default()
+    };
+    let opts = options(LinkSpec::Tcp(addr.clone()), None);
+    let (mut settings, faults) = link::parse_inject(None, &opts.spec, false).unwrap();
+    // The host's defaults for TCP, except a watchdog a loaded CI machine cannot trip.
+    assert_eq!(settings.telemetry_every, 1);
+    settings.watchdog_ms = 2000.0;
+    settings.dead_ms = 0.0;
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let mut tcp = loop {
+        match link::open_stream(&opts, settings.clone(), faults.clone(), &scenario) {
+            Ok(l) => break l,
+            Err(e) if e.contains("cannot connect") && std::time::Instant::now() < until => {
+                std::thread::sleep(std::time::Duration::from_millis(50))
+            }
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let run = fly(&scenario, &mut tcp, |_, _| {}).unwrap();
+    println!("{}", tcp.report_text());
+    let s = *tcp.stats();
+    assert_eq!(run.rows.len() as u64, s.steps);
+    assert_eq!((s.answered, s.lost_steps), (s.steps, 0));
+    // Every step's telemetry came (the node decimates by the host's 1, not its own 10),
+    // and the node's watchdog is the host's.
+    assert_eq!(s.telemetry_missing, 0, "{s:?}");
+    assert_eq!(s.telemetry_received, s.steps);
+    assert_eq!(s.watchdog_answers, 0);
+    drop(tcp);
+    let _ = node.0.kill();
+    let mut log = String::new();
+    node.0
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut log)
+        .unwrap();
+    assert!(
+        log.contains(
+            "configuration committed (watchdog 2000 ms, telemetry every 1 steps, heartbeat 100 ms"
+        ),
+        "{log}"
+    );
+    assert!(!log.contains("WATCHDOG"), "{log}");
+}
+
+#[test]
+fn frames_delayed_beyond_the_retry_period_still_set_up_and_fly() {
+    // Every frame held back 25 ms each way, the host retrying after 10 ms: each request
+    // reaches the node several times; the node must stage a retransmitted batch once.
+    let scenario = Scenario {
+        duration: 0.03,
+        ..Scenario::default()
+    };
+    let mut opts = options(LinkSpec::Pipe, None);
+    opts.inject = Some("delay_ms=25,step_timeout_ms=1000,telemetry_wait_ms=200".into());
+    let (mut settings, faults) =
+        link::parse_inject(opts.inject.as_deref(), &opts.spec, false).unwrap();
+    settings.node = Some(PathBuf::from(env!("CARGO_BIN_EXE_controller-node")));
+    settings.watchdog_ms = 2000.0;
+    settings.dead_ms = 0.0;
+    let mut pipe = link::open_stream(&opts, settings, faults, &scenario).unwrap();
+    let run = fly(&scenario, &mut pipe, |_, _| {}).unwrap();
+    println!("{}", pipe.report_text());
+    let s = *pipe.stats();
+    assert_eq!(s.uploads, 1, "{s:?}");
+    assert!(s.retransmissions > 0 && pipe.injector().tx_stats().delayed_frames > 0);
+    assert_eq!((s.answered, s.lost_steps), (s.steps, 0));
+    assert_eq!(run.rows.len() as u64, s.steps);
+}

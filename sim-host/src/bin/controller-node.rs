@@ -30,7 +30,9 @@ struct Cli {
     /// Serial line rate.
     #[arg(long, default_value_t = 2_000_000)]
     baud: u32,
-    /// Sensor watchdog (ms of wall-clock time; 0 = off).
+    /// Sensor watchdog (ms of wall-clock time; 0 = off). This and the next three are the
+    /// node's built-in settings: a host uploads its own with the configuration
+    /// (PROTOCOL.md §15.2), each Hello restores these.
     #[arg(long, default_value_t = 5.0)]
     watchdog_ms: f64,
     /// Telemetry every N steps (0 = off).
@@ -39,6 +41,9 @@ struct Cli {
     /// Heartbeat period (ms; 0 = on events only).
     #[arg(long, default_value_t = 1000.0)]
     heartbeat_ms: f64,
+    /// Largest accepted advance of the sensor step index (steps; PROTOCOL.md §15.3).
+    #[arg(long, default_value_t = controller::node::DEFAULT_MAX_STEP_JUMP)]
+    max_step_jump: u32,
     /// Refuse the f64 frames (as a UART build would).
     #[arg(long)]
     f32_only: bool,
@@ -73,7 +78,14 @@ impl Logger {
         }
         if c.commits != self.commits {
             self.commits = c.commits;
-            eprintln!("controller-node: configuration committed");
+            let n = node.node_config();
+            eprintln!(
+                "controller-node: configuration committed (watchdog {} ms, telemetry every {} steps, heartbeat {} ms, max step jump {})",
+                n.watchdog_us as f64 / 1000.0,
+                n.telemetry_every,
+                n.heartbeat_every_us as f64 / 1000.0,
+                n.max_step_jump
+            );
         }
         if c.nacks != self.nacks {
             self.nacks = c.nacks;
@@ -136,6 +148,7 @@ fn run(cli: Cli) -> Result<(), String> {
         watchdog_us: (cli.watchdog_ms.max(0.0) * 1000.0).round() as u64,
         telemetry_every: cli.telemetry_every,
         heartbeat_every_us: (cli.heartbeat_ms.max(0.0) * 1000.0).round() as u64,
+        max_step_jump: cli.max_step_jump,
         f64_frames: !cli.f32_only,
         build_id: 0,
     };

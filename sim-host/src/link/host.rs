@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use controller::config_keys;
 use controller::mission::{reference, Stage};
+use controller::node::node_keys;
 use controller::{Config, Faults, Mode, Output, Sensors, Status, Telemetry};
 use hil_protocol::capture::{Direction, FileHeader, Record, MAX_RECORD_DATA};
 use hil_protocol::message::{capability, status_flags, CONFIG_BATCH_MAX};
@@ -410,7 +411,9 @@ impl<T: Transport> HostLink<T> {
         }
     }
 
-    /// Handshake, configuration upload (every key, batched) and commit.
+    /// Handshake, configuration upload (the node's settings, then every controller key,
+    /// batched) and commit: the node then runs with this host's watchdog, telemetry
+    /// decimation, heartbeat period and step-jump bound, whatever its built-in defaults.
     pub fn setup(&mut self) -> Result<(), String> {
         let hello = Message::Hello(Hello {
             protocol_version: PROTOCOL_VERSION,
@@ -439,30 +442,68 @@ impl<T: Transport> HostLink<T> {
             _ => return Err(format!("{}: unexpected answer to Hello", self.name)),
         }
         let cfg = self.config.validated().map_err(|e| e.to_string())?;
+        // The node's own settings first: a node that does not know them refuses this
+        // batch before anything of the controller's is staged.
+        let node = self.settings.node_config();
+        let mut batches: Vec<Vec<ConfigEntry>> = vec![node_keys::KEYS
+            .iter()
+            .map(|&key| ConfigEntry {
+                key,
+                value: node_keys::get(&node, key).unwrap_or(f64::NAN),
+            })
+            .collect()];
+        for chunk in config_keys::KEYS.chunks(CONFIG_BATCH_MAX) {
+            let mut entries = Vec::with_capacity(chunk.len());
+            for &key in chunk {
+                let value = config_keys::get(&cfg, key).ok_or("key table")?;
+                entries.push(ConfigEntry { key, value });
+            }
+            batches.push(entries);
+        }
         for upload in 1..=self.settings.uploads {
             inc(&mut self.stats.uploads);
+            // Distinct keys acknowledged (each is in one batch).
             let mut count: u16 = 0;
-            for chunk in config_keys::KEYS.chunks(CONFIG_BATCH_MAX) {
+            for entries in &batches {
                 let mut batch = ConfigSetBatch::default();
-                for &key in chunk {
-                    let value = config_keys::get(&cfg, key).ok_or("key table")?;
-                    batch
-                        .entries
-                        .push(ConfigEntry { key, value })
-                        .map_err(|_| "batch overflow")?;
+                for e in entries {
+                    batch.entries.push(*e).map_err(|_| "batch overflow")?;
                 }
                 match self.request(&Message::ConfigSetBatch(batch), "ConfigSetBatch")? {
-                    Message::ConfigAck(_) => count += chunk.len() as u16,
+                    Message::ConfigAck(_) => count += entries.len() as u16,
                     Message::Nack(n) => {
+                        let first = entries[0].key;
+                        return Err(match node_keys::name(first) {
+                            Some(_) => format!(
+                                "{}: controller node refused its settings ({}): {:?}; the values asked: {} (a node without these keys predates their negotiation: update it)",
+                                self.name,
+                                node_keys::NAMES.join(", "),
+                                n.reason,
+                                entries
+                                    .iter()
+                                    .map(|e| format!(
+                                        "{} = {}",
+                                        node_keys::name(e.key).unwrap_or("?"),
+                                        e.value
+                                    ))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                            None => format!(
+                                "{}: controller node refused the configuration batch starting at key {:#06x} ({}): {:?}",
+                                self.name,
+                                first,
+                                config_keys::name(first).unwrap_or("?"),
+                                n.reason
+                            ),
+                        });
+                    }
+                    _ => {
                         return Err(format!(
-                            "{}: controller node refused the configuration batch starting at key {:#06x} ({}): {:?}",
-                            self.name,
-                            chunk[0],
-                            config_keys::name(chunk[0]).unwrap_or("?"),
-                            n.reason
+                            "{}: unexpected answer to ConfigSetBatch",
+                            self.name
                         ))
                     }
-                    _ => return Err(format!("{}: unexpected answer to ConfigSetBatch", self.name)),
                 }
             }
             match self.request(

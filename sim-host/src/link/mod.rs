@@ -8,7 +8,7 @@ pub mod transport;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use controller::node::NodeConfig;
+use controller::node::{NodeConfig, DEFAULT_MAX_STEP_JUMP};
 
 pub use host::{HostLink, Stats, Wire};
 use inject::Injector;
@@ -66,8 +66,10 @@ impl std::str::FromStr for LinkSpec {
 /// (simulated seconds; no `cut_for` = for good), `seed=S`; applied on the host side of
 /// the byte stream in both directions. Link keys: `wire=f32|f64`, `retry_ms`,
 /// `step_timeout_ms`, `attempts`, `dead_ms` (0 = never abort), `telemetry_every`,
-/// `telemetry_wait_ms`, `watchdog_ms`, `heartbeat_ms`, `setup_timeout_ms`, `baud`,
-/// `node=PATH` (the `controller-node` executable for `pipe`).
+/// `telemetry_wait_ms`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`, `setup_timeout_ms`,
+/// `baud`, `node=PATH` (the `controller-node` executable for `pipe`). The node settings
+/// (`telemetry_every`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`) are uploaded to the
+/// node with the configuration on every link, so both ends agree (PROTOCOL.md §15.2).
 #[derive(Clone, Debug)]
 pub struct LinkOptions {
     /// Where the controller is.
@@ -105,14 +107,16 @@ pub struct Settings {
     /// Abort when the link has been dead this long (ms; 0 = never): wall clock, or the
     /// simulated clock for `loopback`.
     pub dead_ms: f64,
-    /// Telemetry decimation asked of the node (0 = off).
+    /// Telemetry decimation, uploaded to the node (0 = off).
     pub telemetry_every: u32,
     /// Lockstep: how long to wait for a due Telemetry frame after its command.
     pub telemetry_wait: Duration,
-    /// Node watchdog (ms; `pipe` and `loopback`, whose node this host starts).
+    /// Node watchdog (ms; 0 = off), uploaded to the node.
     pub watchdog_ms: f64,
-    /// Node heartbeat period (ms; `pipe` and `loopback`).
+    /// Node heartbeat period (ms; 0 = on events only), uploaded to the node.
     pub heartbeat_ms: f64,
+    /// The node's plausible step jump (steps), uploaded to the node.
+    pub max_step_jump: u32,
     /// Handshake and upload: give up after this long.
     pub setup_timeout: Duration,
     /// Handshake and upload: most transmissions of one request.
@@ -151,11 +155,16 @@ impl Settings {
             watchdog_ms: match spec {
                 LinkSpec::Loopback => 5.0,
                 _ if paced => 5.0,
+                // Lockstep under QEMU `-icount shift=0`: the SysTick clock runs at the
+                // emulated instruction rate, milliseconds of it pass while the host is
+                // descheduled (the PIL CI run builds its firmware with the same 1 s).
+                LinkSpec::Qemu(_) => 1000.0,
                 // Lockstep over a process boundary: the host may be descheduled for
                 // milliseconds on a loaded machine; a trip would end the mission.
                 _ => 250.0,
             },
             heartbeat_ms: 100.0,
+            max_step_jump: DEFAULT_MAX_STEP_JUMP,
             setup_timeout: Duration::from_secs(10),
             setup_attempts: 10_000,
             uploads: 20,
@@ -194,6 +203,7 @@ impl Settings {
             "telemetry_wait_ms" => self.telemetry_wait = ms(value)?,
             "watchdog_ms" => self.watchdog_ms = num(value)?,
             "heartbeat_ms" => self.heartbeat_ms = num(value)?,
+            "max_step_jump" => self.max_step_jump = int(value)?,
             "setup_timeout_ms" => self.setup_timeout = ms(value)?,
             "baud" => self.baud = int(value)?,
             "node" => self.node = Some(PathBuf::from(value)),
@@ -202,12 +212,13 @@ impl Settings {
         Ok(true)
     }
 
-    /// Node settings for a node this host starts.
+    /// Node settings for a node this host starts (the same values are uploaded).
     pub fn node_config(&self) -> NodeConfig {
         NodeConfig {
             watchdog_us: (self.watchdog_ms * 1000.0).round() as u64,
             telemetry_every: self.telemetry_every,
             heartbeat_every_us: (self.heartbeat_ms * 1000.0).round() as u64,
+            max_step_jump: self.max_step_jump,
             f64_frames: true,
             build_id: 0,
         }
@@ -231,7 +242,7 @@ pub fn parse_inject(
         })?;
         if !faults.parse_pair(k, v)? && !settings.parse_pair(k, v)? {
             return Err(format!(
-                "--inject: unknown key `{k}`; faults: corrupt, drop, frame_drop, duplicate, delay, delay_ms, cut_at, cut_for, seed; link: wire, retry_ms, step_timeout_ms, attempts, dead_ms, telemetry_every, telemetry_wait_ms, watchdog_ms, heartbeat_ms, setup_timeout_ms, baud, node"
+                "--inject: unknown key `{k}`; faults: corrupt, drop, frame_drop, duplicate, delay, delay_ms, cut_at, cut_for, seed; link: wire, retry_ms, step_timeout_ms, attempts, dead_ms, telemetry_every, telemetry_wait_ms, watchdog_ms, heartbeat_ms, max_step_jump, setup_timeout_ms, baud, node"
             ));
         }
     }
@@ -275,6 +286,11 @@ pub fn open_loopback(
     scenario: &Scenario,
 ) -> Result<HostLink<Loopback>, String> {
     settings.steps = steps_of(scenario);
+    if faults.delay > 0.0 && faults.delay_ms > 0.0 {
+        // Refused rather than run meaninglessly: every request would be answered only
+        // after the host had given it up.
+        return Err("--inject delay/delay_ms: not on --link loopback, whose node answers at once on the simulated clock (a wall-clock delay makes every request time out and be retransmitted); use --link pipe or tcp:HOST:PORT to delay frames".into());
+    }
     let transport = Loopback::new(settings.node_config())?;
     connect("loopback", transport, options, settings, faults, scenario)
 }
