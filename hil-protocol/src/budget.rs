@@ -3,7 +3,8 @@
 //! Each direction of the full-duplex 2 Mbaud 8N1 UART carries 200 bytes per
 //! 1 ms step; a periodic frame may use at most 70 % of that (30 % margin).
 //! COBS adds exactly one byte to every frame of this protocol and the
-//! delimiter one more, so wire lengths are constants.
+//! delimiter one more, so wire lengths are constants; on the line each frame
+//! also costs the flush `0x00` sent before it ([`FLUSH_LEN`]).
 
 use crate::frame::wire_len;
 use crate::message::{
@@ -23,6 +24,15 @@ pub const BYTES_PER_STEP: usize = UART_BAUD / BITS_PER_BYTE / STEP_RATE_HZ;
 pub const MARGIN_PERCENT: usize = 30;
 /// Bytes per direction per step that periodic traffic may use.
 pub const BUDGET_BYTES_PER_STEP: usize = BYTES_PER_STEP * (100 - MARGIN_PERCENT) / 100;
+
+/// The `0x00` both ends send before every frame (PROTOCOL.md §2), so a frame whose
+/// delimiter was lost costs only itself.
+pub const FLUSH_LEN: usize = 1;
+
+/// Bytes a frame of `payload_len` occupies on the line: its wire length and the flush.
+pub const fn line_len(payload_len: usize) -> usize {
+    wire_len(payload_len) + FLUSH_LEN
+}
 
 /// SensorFrameF32 on the wire (bytes).
 pub const SENSOR_F32_WIRE_LEN: usize = wire_len(SENSOR_F32_LEN);
@@ -46,8 +56,8 @@ pub const fn fits_budget(bytes: usize) -> bool {
 /// controller -> host average load (ActuatorCommandF32 every step plus
 /// Telemetry every N) stays within the budget.
 pub const MIN_TELEMETRY_DECIMATION: usize =
-    TELEMETRY_WIRE_LEN.div_ceil(BUDGET_BYTES_PER_STEP - ACTUATOR_F32_WIRE_LEN);
+    line_len(TELEMETRY_LEN).div_ceil(BUDGET_BYTES_PER_STEP - line_len(ACTUATOR_F32_LEN));
 
 // The f32 periodic frames are the UART configuration: refuse to build otherwise.
-const _: () = assert!(fits_budget(SENSOR_F32_WIRE_LEN));
-const _: () = assert!(fits_budget(ACTUATOR_F32_WIRE_LEN));
+const _: () = assert!(fits_budget(line_len(SENSOR_F32_LEN)));
+const _: () = assert!(fits_budget(line_len(ACTUATOR_F32_LEN)));

@@ -62,6 +62,16 @@ fn f32_periodic_frames_fit_with_margin() {
     let actuator = max_wire(&actuators_f32());
     assert_eq!(sensor, SENSOR_F32_WIRE_LEN);
     assert_eq!(actuator, ACTUATOR_F32_WIRE_LEN);
+    // On the line each frame is preceded by the flush 0x00.
+    let (sensor, actuator) = (sensor + FLUSH_LEN, actuator + FLUSH_LEN);
+    assert_eq!(
+        (sensor, actuator),
+        (
+            line_len(message::SENSOR_F32_LEN),
+            line_len(message::ACTUATOR_F32_LEN)
+        )
+    );
+    assert_eq!((sensor, actuator), (93, 56));
     assert!(
         sensor <= budget(),
         "sensor frame {sensor} B > {} B",
@@ -91,6 +101,7 @@ fn f64_frames_against_budget() {
     assert_eq!(actuator, ACTUATOR_F64_WIRE_LEN);
     // The f64 sensor frame fits the line but not the 30 % margin: f64 is for
     // pipe/TCP links (see PROTOCOL.md). The f64 actuator frame would fit.
+    let (sensor, actuator) = (sensor + FLUSH_LEN, actuator + FLUSH_LEN);
     assert!(!fits_budget(sensor) && sensor <= BYTES_PER_STEP);
     assert!(fits_budget(actuator));
 }
@@ -99,7 +110,8 @@ fn f64_frames_against_budget() {
 fn telemetry_decimation_keeps_average_within_budget() {
     let d = MIN_TELEMETRY_DECIMATION;
     assert!(d >= 1);
-    let avg = |d: usize| ACTUATOR_F32_WIRE_LEN as f64 + TELEMETRY_WIRE_LEN as f64 / d as f64;
+    let line = |wire: usize| (wire + FLUSH_LEN) as f64;
+    let avg = |d: usize| line(ACTUATOR_F32_WIRE_LEN) + line(TELEMETRY_WIRE_LEN) / d as f64;
     assert!(avg(d) <= budget() as f64);
     assert!(d == 1 || avg(d - 1) > budget() as f64);
 }

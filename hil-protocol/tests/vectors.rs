@@ -1,7 +1,8 @@
-//! Test vectors of docs/PROTOCOL.md: the encoder produces exactly these bytes,
-//! they decode to the listed messages, and the document quotes them verbatim.
-//! `cargo test -p hil-protocol --test vectors -- --nocapture print_vectors`
-//! prints them in the document's format.
+//! Test vectors of docs/PROTOCOL.md: the encoder produces exactly these bytes (frozen
+//! here, so a wire change cannot pass unnoticed), they decode to the listed messages, and
+//! section 10 of the document is generated from them: `document_section_10_is_current`
+//! fails when it is stale; `UPDATE_ICD=1 cargo test -p hil-protocol --test vectors`
+//! rewrites it.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -53,8 +54,8 @@ fn actuator<T: WireFloat + From<f32>>() -> ActuatorCommand<T> {
     a
 }
 
-/// (name, seq, message, wire hex).
-fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
+/// (name, seq, message, wire hex, content as the document describes it).
+fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
     vec![
         (
             "Hello",
@@ -66,6 +67,7 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 build_id: 0xDEAD_BEEF,
             }),
             HELLO,
+            "version 1, role host, capabilities `0b111`, build_id `0xDEADBEEF`",
         ),
         (
             "HelloAck",
@@ -77,6 +79,7 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 build_id: 0x0102_0304,
             }),
             HELLO_ACK,
+            "version 1, role controller, capabilities `0b011`, build_id `0x01020304`",
         ),
         (
             "ConfigSet",
@@ -86,18 +89,21 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 value: 2.0,
             }),
             CONFIG_SET,
+            "key `0x0101`, value 2.0",
         ),
         (
             "ConfigSetBatch",
             2,
             Message::ConfigSetBatch(batch()),
             CONFIG_SET_BATCH,
+            "(`0x0102`, 1.5), (`0x0103`, −0.25)",
         ),
         (
             "ConfigCommit",
             3,
             Message::ConfigCommit(ConfigCommit { count: 3 }),
             CONFIG_COMMIT,
+            "count 3",
         ),
         (
             "ConfigAck",
@@ -107,36 +113,42 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 ref_seq: 3,
             }),
             CONFIG_ACK,
+            "ref_type `0x12`, ref_seq 3",
         ),
         (
             "ModeCommand",
             4,
             Message::ModeCommand(Mode::Enable),
             MODE_COMMAND,
+            "Enable",
         ),
         (
             "SensorFrameF32",
             1000,
             Message::SensorFrameF32(sensor()),
             SENSOR_F32,
+            "k 1000, q[i] = 0.125 i, qd[i] = −0.5 i (i = 0 … 8), fe 12.5",
         ),
         (
             "SensorFrameF64",
             1000,
             Message::SensorFrameF64(sensor()),
             SENSOR_F64,
+            "as SensorFrameF32, in f64",
         ),
         (
             "ActuatorCommandF32",
             1000,
             Message::ActuatorCommandF32(actuator()),
             ACTUATOR_F32,
+            "k 1000, tau[i] = i − 3 (i = 0 … 6), stage 2, flags ENABLED \\| SATURATED, faults `0x80000001`, funnel_margin 0.75",
         ),
         (
             "ActuatorCommandF64",
             1000,
             Message::ActuatorCommandF64(actuator()),
             ACTUATOR_F64,
+            "as ActuatorCommandF32, in f64",
         ),
         (
             "Telemetry",
@@ -154,6 +166,7 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 step_cost: 12_345,
             }),
             TELEMETRY,
+            "k 1000, e [0.001, −0.002, 0, 0.5], mu 0.1, s [1, 2, 3, 4], w_norm 0.25, x = xc = [0.5, 0.25, −0.5, 1], fe 9.5, fd 10, step_cost 12345",
         ),
         (
             "Heartbeat",
@@ -166,6 +179,7 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 seq_duplicates: 1,
             }),
             HEARTBEAT,
+            "uptime 60000, ok 59990, rejected 3, gaps 2, duplicates 1",
         ),
         (
             "Nack",
@@ -176,6 +190,7 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str)> {
                 reason: NackReason::OutOfRange,
             }),
             NACK,
+            "ref_type `0x10`, ref_seq 1, OutOfRange",
         ),
     ]
 }
@@ -206,20 +221,86 @@ fn unhex(s: &str) -> Vec<u8> {
         .collect()
 }
 
-#[test]
-fn print_vectors() {
-    for (name, seq, msg, _) in vectors() {
-        println!(
-            "{name} (seq {seq}, {} bytes):\n{}\n",
-            encode(&msg, seq).len(),
-            hex(&encode(&msg, seq))
-        );
+/// Splits a wire frame (delimiter excluded) into its COBS blocks and decodes it.
+fn cobs_blocks(wire: &[u8]) -> (Vec<&[u8]>, Vec<u8>) {
+    let (mut blocks, mut raw, mut i) = (Vec::new(), Vec::new(), 0);
+    while i < wire.len() {
+        let code = usize::from(wire[i]);
+        let block = &wire[i..i + code];
+        raw.extend_from_slice(&block[1..]);
+        i += code;
+        if code < 0xFF && i < wire.len() {
+            raw.push(0);
+        }
+        blocks.push(block);
     }
+    (blocks, raw)
+}
+
+fn spaced(bytes: &[u8]) -> String {
+    bytes
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Section 10's generated part, from the vectors and the encoder.
+fn section() -> String {
+    let mut s = String::from("| message | seq | wire bytes | content |\n| --- | --- | --- | --- |\n");
+    for (name, seq, msg, _, content) in vectors() {
+        s += &format!("| {name} | {seq} | {} | {content} |\n", encode(&msg, seq).len());
+    }
+    for (name, seq, msg, _, _) in vectors() {
+        let wire = encode(&msg, seq);
+        s += &format!("\n**{name}** (seq {seq}, {} bytes):\n`{}`\n", wire.len(), hex(&wire));
+    }
+    // Worked example: the smallest frame, byte by byte.
+    let wire = encode(&Message::ModeCommand(Mode::Enable), 4);
+    let (blocks, raw) = cobs_blocks(&wire[..wire.len() - 1]);
+    let (body, crc) = raw.split_at(raw.len() - 4);
+    let crc_value = u32::from_le_bytes(crc.try_into().unwrap());
+    assert_eq!(crc_value, ref_crc32c(body));
+    s += &format!(
+        "\nWorked example (ModeCommand Enable, seq 4): raw = `{}` (version, type, seq LE, \
+         payload_len LE, mode) + CRC-32C `{crc_value:08x}` of those 7 bytes, stored LE as `{}`; \
+         COBS turns the zeros into code bytes: `{}`, then the delimiter `00`. On the line the \
+         sender puts the flush `00` before it (section 2).\n",
+        spaced(body),
+        spaced(crc),
+        blocks.iter().map(|b| spaced(b)).collect::<Vec<_>>().join(" | ")
+    );
+    s
+}
+
+const BEGIN: &str = "<!-- vectors:begin (generated by hil-protocol/tests/vectors.rs) -->\n";
+const END: &str = "<!-- vectors:end -->";
+
+#[test]
+fn document_section_10_is_current() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/PROTOCOL.md");
+    let doc = std::fs::read_to_string(path).unwrap();
+    let (Some(b), Some(e)) = (doc.find(BEGIN), doc.find(END)) else {
+        panic!("PROTOCOL.md: the markers of section 10 are missing");
+    };
+    let want = section();
+    if doc[b + BEGIN.len()..e] == want {
+        return;
+    }
+    if std::env::var_os("UPDATE_ICD").is_some() {
+        let fresh = format!("{}{BEGIN}{want}{}", &doc[..b], &doc[e..]);
+        std::fs::write(path, fresh).unwrap();
+        return;
+    }
+    panic!(
+        "PROTOCOL.md section 10 is stale; regenerate it with \
+         `UPDATE_ICD=1 cargo test -p hil-protocol --test vectors`. Current section:\n{want}"
+    );
 }
 
 #[test]
 fn encoder_produces_the_vectors() {
-    for (name, seq, msg, expected) in vectors() {
+    for (name, seq, msg, expected, _) in vectors() {
         assert_eq!(hex(&encode(&msg, seq)), expected, "{name}");
     }
 }
@@ -227,7 +308,7 @@ fn encoder_produces_the_vectors() {
 #[test]
 fn vectors_decode_to_their_messages() {
     let mut d = Decoder::new();
-    for (name, seq, msg, wire) in vectors() {
+    for (name, seq, msg, wire, _) in vectors() {
         let out: Vec<_> = d.push(&unhex(wire)).collect();
         assert_eq!(out.len(), 1, "{name}");
         let f = out.into_iter().next().unwrap().unwrap();
@@ -237,9 +318,9 @@ fn vectors_decode_to_their_messages() {
 }
 
 #[test]
-fn document_quotes_the_vectors() {
+fn document_quotes_the_frozen_vectors() {
     let doc = include_str!("../../docs/PROTOCOL.md");
-    for (name, _, _, wire) in vectors() {
+    for (name, _, _, wire, _) in vectors() {
         assert!(
             doc.contains(&format!("`{wire}`")),
             "{name} vector missing from PROTOCOL.md"
