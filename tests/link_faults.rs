@@ -248,3 +248,33 @@ fn a_node_with_other_built_in_settings_runs_the_ones_the_host_uploads() {
     );
     assert_eq!(s.watchdog_answers, 0);
 }
+
+#[test]
+fn a_loss_longer_than_the_step_jump_bound_ends_the_session_and_the_node_refuses_the_rest() {
+    // 100 steps cut, the node accepting jumps of at most 50: once the link is back the
+    // node refuses every frame (OutOfRange), never steps the controller with them, and
+    // the host flies on with zero torques and says so.
+    let scenario = Scenario {
+        duration: 3.5,
+        ..Scenario::default()
+    };
+    let mut l = loopback(
+        "cut_at=3.0,cut_for=0.1,max_step_jump=50,watchdog_ms=5,dead_ms=0",
+        &scenario,
+    );
+    let run = fly(&scenario, &mut l, |_, _| {}).unwrap();
+    println!("{}", l.report_text());
+    let node = l.transport().node();
+    let s = *l.stats();
+    assert_eq!(node.node_config().max_step_jump, 50);
+    assert_eq!(node.last_k(), Some(2999));
+    assert_eq!(u64::from(node.counters().steps), 3000);
+    assert_eq!(u64::from(node.counters().implausible_k), s.steps - 3100);
+    assert_eq!(
+        (s.answered, s.lost_steps, s.link_loss_events),
+        (3000, s.steps - 3000, 1)
+    );
+    assert!(run.rows[3000..].iter().all(|r| r.tau == [0.0; 7]));
+    // A refusal is final: each refused step was sent once, not retransmitted.
+    assert_eq!(s.nacks, s.steps - 3100);
+}

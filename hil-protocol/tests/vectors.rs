@@ -247,13 +247,21 @@ fn spaced(bytes: &[u8]) -> String {
 
 /// Section 10's generated part, from the vectors and the encoder.
 fn section() -> String {
-    let mut s = String::from("| message | seq | wire bytes | content |\n| --- | --- | --- | --- |\n");
+    let mut s =
+        String::from("| message | seq | wire bytes | content |\n| --- | --- | --- | --- |\n");
     for (name, seq, msg, _, content) in vectors() {
-        s += &format!("| {name} | {seq} | {} | {content} |\n", encode(&msg, seq).len());
+        s += &format!(
+            "| {name} | {seq} | {} | {content} |\n",
+            encode(&msg, seq).len()
+        );
     }
     for (name, seq, msg, _, _) in vectors() {
         let wire = encode(&msg, seq);
-        s += &format!("\n**{name}** (seq {seq}, {} bytes):\n`{}`\n", wire.len(), hex(&wire));
+        s += &format!(
+            "\n**{name}** (seq {seq}, {} bytes):\n`{}`\n",
+            wire.len(),
+            hex(&wire)
+        );
     }
     // Worked example: the smallest frame, byte by byte.
     let wire = encode(&Message::ModeCommand(Mode::Enable), 4);
@@ -268,7 +276,11 @@ fn section() -> String {
          sender puts the flush `00` before it (section 2).\n",
         spaced(body),
         spaced(crc),
-        blocks.iter().map(|b| spaced(b)).collect::<Vec<_>>().join(" | ")
+        blocks
+            .iter()
+            .map(|b| spaced(b))
+            .collect::<Vec<_>>()
+            .join(" | ")
     );
     s
 }

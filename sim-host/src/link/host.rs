@@ -162,6 +162,8 @@ pub struct HostLink<T: Transport> {
     setup_msgs: Vec<(u16, Message)>,
     latched: Faults,
     losing: u64,
+    /// A refusal of sensor frames was reported in the current run of lost steps.
+    refusal_reported: bool,
     dead_since: Option<(Instant, u64)>,
     pace_origin: Option<Instant>,
     last_k: u64,
@@ -220,6 +222,7 @@ impl<T: Transport> HostLink<T> {
             setup_msgs: Vec::new(),
             latched: Faults::NONE,
             losing: 0,
+            refusal_reported: false,
             dead_since: None,
             pace_origin: None,
             last_k: 0,
@@ -535,6 +538,44 @@ impl<T: Transport> HostLink<T> {
         ))
     }
 
+    /// Whether the node refused a sensor frame since the last [`Self::sensor_refusal`].
+    fn sensor_refused(&self) -> bool {
+        self.setup_msgs.iter().any(|(_, m)| {
+            matches!(m, Message::Nack(n) if n.ref_type == MessageType::SensorFrameF32 as u8
+                || n.ref_type == MessageType::SensorFrameF64 as u8)
+        })
+    }
+
+    /// Takes the node's refusals of sensor frames (PROTOCOL.md §7.4) out of the answers
+    /// kept for the setup, and says why the last one was refused.
+    fn sensor_refusal(&mut self) -> Option<String> {
+        let sensor = [
+            MessageType::SensorFrameF32 as u8,
+            MessageType::SensorFrameF64 as u8,
+        ];
+        let mut last = None;
+        self.setup_msgs.retain(|(_, m)| match m {
+            Message::Nack(n) if sensor.contains(&n.ref_type) => {
+                last = Some(n.reason);
+                false
+            }
+            _ => true,
+        });
+        last.map(|reason| {
+            let why = match reason {
+                NackReason::NotInThisMode => {
+                    "no session with a committed configuration (did the node restart?)"
+                }
+                NackReason::OutOfRange => {
+                    "the step index is beyond the node's max_step_jump from the last step it served"
+                }
+                NackReason::Unsupported => "the node does not accept this frame precision",
+                _ => "see PROTOCOL.md §7.4",
+            };
+            format!("the node refused sensor frames: {reason:?}: {why}")
+        })
+    }
+
     fn sensor_message(&self, k: u32, s: &Sensors<f64>) -> Message {
         match self.settings.wire {
             Wire::F64 => Message::SensorFrameF64(SensorFrame {
@@ -573,7 +614,8 @@ impl<T: Transport> HostLink<T> {
             self.send(msg)?;
             let retry_at = Instant::now() + self.settings.retry;
             loop {
-                if self.have(k) {
+                if self.have(k) || self.sensor_refused() {
+                    // A refusal is final: sending the frame again changes nothing.
                     break 'attempt;
                 }
                 if std::mem::take(&mut self.loss_signal) {
@@ -585,7 +627,7 @@ impl<T: Transport> HostLink<T> {
                 }
                 if !self.transport.asynchronous() {
                     self.pump(Duration::ZERO)?;
-                    if !self.have(k) && !self.loss_signal {
+                    if !self.have(k) && !self.loss_signal && !self.sensor_refused() {
                         // Synchronous and nothing came back: lost.
                         continue 'attempt;
                     }
@@ -863,6 +905,7 @@ impl<T: Transport> Endpoint for HostLink<T> {
         if fresh {
             inc(&mut self.stats.answered);
             self.losing = 0;
+            self.refusal_reported = false;
             self.dead_since = None;
             if self
                 .answer
@@ -876,17 +919,23 @@ impl<T: Transport> Endpoint for HostLink<T> {
                 inc(&mut self.stats.deadline_misses);
             }
             inc(&mut self.stats.lost_steps);
-            if self.losing == 0 {
-                inc(&mut self.stats.link_loss_events);
+            // Reported once per run of lost steps.
+            let refusal = self.sensor_refusal().filter(|_| !self.refusal_reported);
+            self.refusal_reported |= refusal.is_some();
+            if self.losing == 0 || refusal.is_some() {
+                if self.losing == 0 {
+                    inc(&mut self.stats.link_loss_events);
+                }
                 eprintln!(
-                    "link {}: no answer for step {k} (t = {:.3} s): link loss, {}",
+                    "link {}: no answer for step {k} (t = {:.3} s): link loss, {}{}",
                     self.name,
                     sensors.t,
                     if self.paced {
                         "holding the last command"
                     } else {
                         "zero torques"
-                    }
+                    },
+                    refusal.map(|r| format!("; {r}")).unwrap_or_default()
                 );
             }
             self.losing += 1;
