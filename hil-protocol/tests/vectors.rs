@@ -3,7 +3,7 @@
 //! section 10 of the document is generated from them: `document_section_10_is_current`
 //! fails when it is stale; `UPDATE_ICD=1 cargo test -p hil-protocol --test vectors`
 //! rewrites it.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 
