@@ -295,8 +295,10 @@ pub struct ConfigSetBatch {
 /// Applies the parameters set since the previous commit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct ConfigCommit {
-    /// Number of entries the host sent since the previous commit; a controller
-    /// that received a different number answers Nack(Inconsistent).
+    /// Number of distinct keys the host saw acknowledged (ConfigAck) since the previous
+    /// commit; a controller that staged a different number of distinct keys answers
+    /// Nack(Inconsistent). Keys, not frames: a batch staged twice (a retransmission)
+    /// counts once.
     pub count: u16,
 }
 
@@ -341,11 +343,11 @@ impl Mode {
 pub struct SensorFrame<T: WireFloat> {
     /// Step index; time = k * 1 ms.
     pub k: u32,
-    /// Generalized positions (m or rad).
+    /// Generalized positions `q = [x0, y0, th0, th1 .. th6]` (m, m, rad ..; PROTOCOL.md §6).
     pub q: [T; 9],
-    /// Generalized velocities (m/s or rad/s).
+    /// Generalized velocities, the rates of `q` (m/s or rad/s).
     pub qd: [T; 9],
-    /// Measured contact force (N).
+    /// Measured contact force of the jack on the plug along carrier +y (N, >= 0).
     pub fe: T,
 }
 
@@ -389,13 +391,13 @@ pub mod status_flags {
 pub struct ActuatorCommand<T: WireFloat> {
     /// Echo of [`SensorFrame::k`].
     pub k: u32,
-    /// Joint torques (N m).
+    /// Torques `[tau0 (carrier), tau1 .. tau6 (joints)]` (N m).
     pub tau: [T; 7],
-    /// Controller stage (defined by the controller).
+    /// Mission stage: 1 Stabilize, 2 Close, 3 Dock (PROTOCOL.md §6).
     pub stage: u8,
     /// [`status_flags`] bits.
     pub flags: u16,
-    /// Fault bits (defined by the controller).
+    /// Fault bits (`controller::Faults`, tabled in PROTOCOL.md §6).
     pub faults: u32,
     /// Funnel margin (dimensionless, > 0 inside the funnel).
     pub funnel_margin: T,
@@ -431,7 +433,7 @@ impl<T: WireFloat> ActuatorCommand<T> {
 pub struct Telemetry {
     /// Step index of the sample.
     pub k: u32,
-    /// Tracking error.
+    /// Tracking error `e = X - Xc`, over the task vector `X = [th0, xBt, yBt, thBt]`.
     pub e: [f32; 4],
     /// Funnel width.
     pub mu: f32,
@@ -447,7 +449,8 @@ pub struct Telemetry {
     pub fe: f32,
     /// Desired contact force (N).
     pub fd: f32,
-    /// Cost of the control step (cycles or instructions, controller-defined).
+    /// Cost of the previous control step as the node measured it (instructions on the
+    /// firmware); 0 = not measured.
     pub step_cost: u32,
 }
 
@@ -485,7 +488,8 @@ impl Telemetry {
 /// receive counters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct Heartbeat {
-    /// Milliseconds (= steps) since the sender started; wraps.
+    /// Milliseconds of the sender's clock (the node: the `now` it is driven with / 1000;
+    /// the host: wall-clock time since it opened the link); wraps. Not a step count.
     pub uptime_ms: u32,
     /// [`Counters::frames_ok`](crate::Counters::frames_ok) of the sender's decoder.
     pub frames_ok: u32,
@@ -518,13 +522,15 @@ pub enum NackReason {
     UnknownKey = 1,
     /// Value is NaN or infinite.
     NonFinite = 2,
-    /// Value outside the key's allowed range.
+    /// Value outside the key's allowed range; for a sensor frame, a step index beyond
+    /// the node's plausible jump (PROTOCOL.md §7.4).
     OutOfRange = 3,
     /// Values individually valid but jointly inconsistent, or ConfigCommit count mismatch.
     Inconsistent = 4,
     /// Controller cannot process the request now; retry later.
     Busy = 5,
-    /// Request not allowed in the current mode (e.g. config while enabled).
+    /// Request not allowed in the current state: configuration before Hello, a sensor
+    /// frame before Hello and a committed configuration (PROTOCOL.md §7.4).
     NotInThisMode = 6,
     /// Peer's protocol version is not supported.
     VersionMismatch = 7,
