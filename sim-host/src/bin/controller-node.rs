@@ -58,6 +58,7 @@ struct Logger {
     commits: u32,
     nacks: u32,
     hellos: u32,
+    refused: u32,
 }
 
 impl Logger {
@@ -68,6 +69,7 @@ impl Logger {
             commits: 0,
             nacks: 0,
             hellos: 0,
+            refused: 0,
         }
     }
     fn log(&mut self, node: &Node<f64>) {
@@ -87,11 +89,29 @@ impl Logger {
                 n.max_step_jump
             );
         }
+        let refused = c.unconfigured.saturating_add(c.implausible_k);
         if c.nacks != self.nacks {
-            self.nacks = c.nacks;
-            if let Some(e) = node.last_config_error() {
-                eprintln!("controller-node: refused: {e}");
+            // Nacks other than refused sensor frames: a configuration was refused.
+            if c.nacks - self.nacks > refused - self.refused {
+                if let Some(e) = node.last_config_error() {
+                    eprintln!("controller-node: refused: {e}");
+                }
             }
+            self.nacks = c.nacks;
+        }
+        if refused != self.refused {
+            // The first refusal, then at 10, 100, 1000 ...: a refusing stream cannot flood the log.
+            let decade = |n: u32| n.checked_ilog10();
+            if self.refused == 0 || decade(refused) != decade(self.refused) {
+                eprintln!(
+                    "controller-node: {refused} sensor frames refused ({} before Hello and a committed configuration, {} with an implausible step index; last step served {:?}, max step jump {})",
+                    c.unconfigured,
+                    c.implausible_k,
+                    node.last_k(),
+                    node.node_config().max_step_jump
+                );
+            }
+            self.refused = refused;
         }
         if c.watchdog_trips != self.trips {
             self.trips = c.watchdog_trips;
@@ -205,10 +225,11 @@ fn run(cli: Cli) -> Result<(), String> {
     let c = node.counters();
     let d = node.decoder_counters();
     eprintln!(
-        "controller-node: done: {} steps, {} repeats, {} stale, {} watchdog trips; rx {} frames ok, {} rejected",
+        "controller-node: done: {} steps, {} repeats, {} stale, {} refused, {} watchdog trips; rx {} frames ok, {} rejected",
         c.steps,
         c.repeats,
         c.stale,
+        c.unconfigured.saturating_add(c.implausible_k),
         c.watchdog_trips,
         d.frames_ok,
         d.rejected()
