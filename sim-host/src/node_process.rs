@@ -38,7 +38,9 @@ pub struct NodeArgs {
     /// Serial line rate.
     #[arg(long, default_value_t = 2_000_000)]
     pub baud: u32,
-    /// Sensor watchdog (ms of wall-clock time, 0 to 3600000; 0 = off).
+    /// Sensor watchdog (ms of wall-clock time, 0 to 3600000; 0 = off). This and the next
+    /// three are the node's built-in settings: a host uploads its own with the
+    /// configuration (PROTOCOL.md §15.2), each Hello restores these.
     #[arg(long, default_value_t = 5.0)]
     pub watchdog_ms: f64,
     /// Telemetry every N steps (0 = off).
@@ -47,6 +49,9 @@ pub struct NodeArgs {
     /// Heartbeat period (ms, 0 to 3600000; 0 = on events only).
     #[arg(long, default_value_t = 1000.0)]
     pub heartbeat_ms: f64,
+    /// Largest accepted advance of the sensor step index (steps; PROTOCOL.md §15.3).
+    #[arg(long, default_value_t = controller_node::DEFAULT_MAX_STEP_JUMP)]
+    pub max_step_jump: u32,
     /// Refuse the f64 frames (as a UART build would).
     #[arg(long)]
     pub f32_only: bool,
@@ -61,6 +66,7 @@ struct Logger {
     commits: u32,
     nacks: u32,
     hellos: u32,
+    refused: u32,
 }
 
 impl Logger {
@@ -71,6 +77,7 @@ impl Logger {
             commits: 0,
             nacks: 0,
             hellos: 0,
+            refused: 0,
         }
     }
     fn log(&mut self, node: &Node<f64>) {
@@ -81,13 +88,38 @@ impl Logger {
         }
         if c.commits != self.commits {
             self.commits = c.commits;
-            warn("controller-node: configuration committed");
+            let n = node.node_config();
+            warn(&format!(
+                "controller-node: configuration committed (watchdog {} ms, telemetry every {} steps, heartbeat {} ms, max step jump {})",
+                n.watchdog_us as f64 / 1000.0,
+                n.telemetry_every,
+                n.heartbeat_every_us as f64 / 1000.0,
+                n.max_step_jump
+            ));
         }
+        let refused = c.unconfigured.saturating_add(c.implausible_k);
         if c.nacks != self.nacks {
-            self.nacks = c.nacks;
-            if let Some(e) = node.last_config_error() {
-                warn(&format!("controller-node: refused: {e}"));
+            // Nacks other than refused sensor frames: a configuration was refused.
+            if c.nacks - self.nacks > refused - self.refused {
+                if let Some(e) = node.last_config_error() {
+                    warn(&format!("controller-node: refused: {e}"));
+                }
             }
+            self.nacks = c.nacks;
+        }
+        if refused != self.refused {
+            // The first refusal, then at 10, 100, 1000 ...: a refusing stream cannot flood the log.
+            let decade = |n: u32| n.checked_ilog10();
+            if self.refused == 0 || decade(refused) != decade(self.refused) {
+                warn(&format!(
+                    "controller-node: {refused} sensor frames refused ({} before Hello and a committed configuration, {} with an implausible step index; last step served {:?}, max step jump {})",
+                    c.unconfigured,
+                    c.implausible_k,
+                    node.last_k(),
+                    node.node_config().max_step_jump
+                ));
+            }
+            self.refused = refused;
         }
         if c.watchdog_trips != self.trips {
             self.trips = c.watchdog_trips;
@@ -160,6 +192,7 @@ pub fn run(cli: &NodeArgs) -> Result<(), String> {
         watchdog_us: period_us("watchdog-ms", cli.watchdog_ms)?,
         telemetry_every: cli.telemetry_every,
         heartbeat_every_us: period_us("heartbeat-ms", cli.heartbeat_ms)?,
+        max_step_jump: cli.max_step_jump,
         f64_frames: !cli.f32_only,
         build_id: 0,
     };
@@ -216,10 +249,11 @@ pub fn run(cli: &NodeArgs) -> Result<(), String> {
     let c = node.counters();
     let d = node.decoder_counters();
     warn(&format!(
-        "controller-node: done: {} steps, {} repeats, {} stale, {} watchdog trips; rx {} frames ok, {} rejected",
+        "controller-node: done: {} steps, {} repeats, {} stale, {} refused, {} watchdog trips; rx {} frames ok, {} rejected",
         c.steps,
         c.repeats,
         c.stale,
+        c.unconfigured.saturating_add(c.implausible_k),
         c.watchdog_trips,
         d.frames_ok,
         d.rejected()

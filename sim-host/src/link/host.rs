@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use controller::config_keys;
 use controller::mission::{reference, Stage};
 use controller::{Config, Faults, Mode, Output, Sensors, Status, Telemetry};
+use controller_node::node_keys;
 use hil_protocol::capture::{Direction, FileHeader, Record, MAX_RECORD_DATA};
 use hil_protocol::message::{capability, status_flags, CONFIG_BATCH_MAX};
 use hil_protocol::{
@@ -164,6 +165,8 @@ pub struct HostLink<T: Transport> {
     setup_msgs: Vec<(u16, Message)>,
     latched: Faults,
     losing: u64,
+    /// A refusal of sensor frames was reported in the current run of lost steps.
+    refusal_reported: bool,
     dead_since: Option<(Instant, u64)>,
     pace_origin: Option<Instant>,
     last_k: u64,
@@ -222,6 +225,7 @@ impl<T: Transport> HostLink<T> {
             setup_msgs: Vec::new(),
             latched: Faults::NONE,
             losing: 0,
+            refusal_reported: false,
             dead_since: None,
             pace_origin: None,
             last_k: 0,
@@ -421,7 +425,9 @@ impl<T: Transport> HostLink<T> {
         }
     }
 
-    /// Handshake, configuration upload (every key, batched) and commit.
+    /// Handshake, configuration upload (the node's settings, then every controller key,
+    /// batched) and commit: the node then runs with this host's watchdog, telemetry
+    /// decimation, heartbeat period and step-jump bound, whatever its built-in defaults.
     pub fn setup(&mut self) -> Result<(), String> {
         let hello = Message::Hello(Hello {
             protocol_version: PROTOCOL_VERSION,
@@ -450,30 +456,68 @@ impl<T: Transport> HostLink<T> {
             _ => return Err(format!("{}: unexpected answer to Hello", self.name)),
         }
         let cfg = self.config.validated().map_err(|e| e.to_string())?;
+        // The node's own settings first: a node that does not know them refuses this
+        // batch before anything of the controller's is staged.
+        let node = self.settings.node_config();
+        let mut batches: Vec<Vec<ConfigEntry>> = vec![node_keys::KEYS
+            .iter()
+            .map(|&key| ConfigEntry {
+                key,
+                value: node_keys::get(&node, key).unwrap_or(f64::NAN),
+            })
+            .collect()];
+        for chunk in config_keys::KEYS.chunks(CONFIG_BATCH_MAX) {
+            let mut entries = Vec::with_capacity(chunk.len());
+            for &key in chunk {
+                let value = config_keys::get(&cfg, key).ok_or("key table")?;
+                entries.push(ConfigEntry { key, value });
+            }
+            batches.push(entries);
+        }
         for upload in 1..=self.settings.uploads {
             inc(&mut self.stats.uploads);
+            // Distinct keys acknowledged (each is in one batch).
             let mut count: u16 = 0;
-            for chunk in config_keys::KEYS.chunks(CONFIG_BATCH_MAX) {
+            for entries in &batches {
                 let mut batch = ConfigSetBatch::default();
-                for &key in chunk {
-                    let value = config_keys::get(&cfg, key).ok_or("key table")?;
-                    batch
-                        .entries
-                        .push(ConfigEntry { key, value })
-                        .map_err(|_| "batch overflow")?;
+                for e in entries {
+                    batch.entries.push(*e).map_err(|_| "batch overflow")?;
                 }
                 match self.request(&Message::ConfigSetBatch(batch), "ConfigSetBatch")? {
-                    Message::ConfigAck(_) => count += chunk.len() as u16,
+                    Message::ConfigAck(_) => count += entries.len() as u16,
                     Message::Nack(n) => {
+                        let first = entries[0].key;
+                        return Err(match node_keys::name(first) {
+                            Some(_) => format!(
+                                "{}: controller node refused its settings ({}): {:?}; the values asked: {} (a node without these keys predates their negotiation: update it)",
+                                self.name,
+                                node_keys::NAMES.join(", "),
+                                n.reason,
+                                entries
+                                    .iter()
+                                    .map(|e| format!(
+                                        "{} = {}",
+                                        node_keys::name(e.key).unwrap_or("?"),
+                                        e.value
+                                    ))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                            None => format!(
+                                "{}: controller node refused the configuration batch starting at key {:#06x} ({}): {:?}",
+                                self.name,
+                                first,
+                                config_keys::name(first).unwrap_or("?"),
+                                n.reason
+                            ),
+                        });
+                    }
+                    _ => {
                         return Err(format!(
-                            "{}: controller node refused the configuration batch starting at key {:#06x} ({}): {:?}",
-                            self.name,
-                            chunk[0],
-                            config_keys::name(chunk[0]).unwrap_or("?"),
-                            n.reason
+                            "{}: unexpected answer to ConfigSetBatch",
+                            self.name
                         ))
                     }
-                    _ => return Err(format!("{}: unexpected answer to ConfigSetBatch", self.name)),
                 }
             }
             match self.request(
@@ -503,6 +547,44 @@ impl<T: Transport> HostLink<T> {
             "{}: configuration upload failed {} times",
             self.name, self.settings.uploads
         ))
+    }
+
+    /// Whether the node refused a sensor frame since the last [`Self::sensor_refusal`].
+    fn sensor_refused(&self) -> bool {
+        self.setup_msgs.iter().any(|(_, m)| {
+            matches!(m, Message::Nack(n) if n.ref_type == MessageType::SensorFrameF32 as u8
+                || n.ref_type == MessageType::SensorFrameF64 as u8)
+        })
+    }
+
+    /// Takes the node's refusals of sensor frames (PROTOCOL.md §7.4) out of the answers
+    /// kept for the setup, and says why the last one was refused.
+    fn sensor_refusal(&mut self) -> Option<String> {
+        let sensor = [
+            MessageType::SensorFrameF32 as u8,
+            MessageType::SensorFrameF64 as u8,
+        ];
+        let mut last = None;
+        self.setup_msgs.retain(|(_, m)| match m {
+            Message::Nack(n) if sensor.contains(&n.ref_type) => {
+                last = Some(n.reason);
+                false
+            }
+            _ => true,
+        });
+        last.map(|reason| {
+            let why = match reason {
+                NackReason::NotInThisMode => {
+                    "no session with a committed configuration (did the node restart?)"
+                }
+                NackReason::OutOfRange => {
+                    "the step index is beyond the node's max_step_jump from the last step it served"
+                }
+                NackReason::Unsupported => "the node does not accept this frame precision",
+                _ => "see PROTOCOL.md §7.4",
+            };
+            format!("the node refused sensor frames: {reason:?}: {why}")
+        })
     }
 
     fn sensor_message(&self, k: u32, s: &Sensors<f64>) -> Message {
@@ -543,7 +625,8 @@ impl<T: Transport> HostLink<T> {
             self.send(msg)?;
             let retry_at = Instant::now() + self.settings.retry;
             loop {
-                if self.have(k) {
+                if self.have(k) || self.sensor_refused() {
+                    // A refusal is final: sending the frame again changes nothing.
                     break 'attempt;
                 }
                 if std::mem::take(&mut self.loss_signal) {
@@ -555,7 +638,7 @@ impl<T: Transport> HostLink<T> {
                 }
                 if !self.transport.asynchronous() {
                     self.pump(Duration::ZERO)?;
-                    if !self.have(k) && !self.loss_signal {
+                    if !self.have(k) && !self.loss_signal && !self.sensor_refused() {
                         // Synchronous and nothing came back: lost.
                         continue 'attempt;
                     }
@@ -835,6 +918,7 @@ impl<T: Transport> Endpoint for HostLink<T> {
         if fresh {
             inc(&mut self.stats.answered);
             self.losing = 0;
+            self.refusal_reported = false;
             self.dead_since = None;
             if self
                 .answer
@@ -848,17 +932,23 @@ impl<T: Transport> Endpoint for HostLink<T> {
                 inc(&mut self.stats.deadline_misses);
             }
             inc(&mut self.stats.lost_steps);
-            if self.losing == 0 {
-                inc(&mut self.stats.link_loss_events);
+            // Reported once per run of lost steps.
+            let refusal = self.sensor_refusal().filter(|_| !self.refusal_reported);
+            self.refusal_reported |= refusal.is_some();
+            if self.losing == 0 || refusal.is_some() {
+                if self.losing == 0 {
+                    inc(&mut self.stats.link_loss_events);
+                }
                 eprintln!(
-                    "link {}: no answer for step {k} (t = {:.3} s): link loss, {}",
+                    "link {}: no answer for step {k} (t = {:.3} s): link loss, {}{}",
                     self.name,
                     sensors.t,
                     if self.paced {
                         "holding the last command"
                     } else {
                         "zero torques"
-                    }
+                    },
+                    refusal.map(|r| format!("; {r}")).unwrap_or_default()
                 );
             }
             self.losing += 1;
