@@ -133,7 +133,7 @@ fn contact_is_an_internal_force_and_an_undamped_jack_stores_energy_losslessly() 
             stiffness: 80.0,
             damping: 0.0,
             mouth: 3.03,
-            depth: 0.4,
+            ..Environment::default()
         },
         ..PlantConfig::default()
     };

@@ -5,6 +5,7 @@
 //! Values marked **ours** are not given by the paper; they are our choices, documented in
 //! `docs/CONTROLLER.md`.
 
+use crate::contact::EstimatorConfig;
 use crate::model::params::ParamError;
 use crate::model::Params;
 use crate::real::{c, Real};
@@ -40,6 +41,27 @@ pub enum Profile {
     Smoothed,
 }
 
+/// How stage 3 uses the contact estimate (docs/CONTROLLER.md, "Mission modes").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum MissionMode {
+    /// The paper as printed: `Fd = stiffness (ye - Xd3)` with the assumed stiffness, no
+    /// use of the estimate (it still runs and is reported).
+    Planned,
+    /// Depth-governed docking (**default**): the plug goes to full depth along the plan;
+    /// `Fd = Ke^ (ye - Xd3) - Be^ Xd3'` is the estimated jack's force on the plan.
+    Docking,
+    /// Force-governed pressing: the plan's force ramp is tracked at whatever depth the
+    /// estimated jack needs, `Xd3 = ye - Fd / Ke^`, stopping short of the bottom
+    /// (`Faults::FORCE_UNREACHABLE` if the force needs more depth).
+    Pressing,
+}
+
 /// What to do when the tracking error is already outside the funnel at enable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -61,7 +83,10 @@ pub enum InitialFunnelPolicy {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct MissionConfig<T> {
     /// Literal or smoothed.
@@ -71,8 +96,38 @@ pub struct MissionConfig<T> {
     /// Jack mouth on the carrier y axis `ye` (m); the force profile is
     /// `Fyd = stiffness (ye - Xd3)` in stage 3.
     pub mouth: T,
-    /// Force-profile slope `Ke` (N/m): the paper's 80.
+    /// Force-profile slope `Ke` (N/m): the paper's 80. Also the estimator's prior.
     pub stiffness: T,
+    /// How the stage-3 references use the contact estimate (absent from a file: docking).
+    #[cfg_attr(feature = "serde", serde(default = "default_mode"))]
+    pub mode: MissionMode,
+    /// **Ours**: depth of the jack's hard bottom past the mouth (m), as the controller
+    /// believes it (the plan's full depth is 0.4 m).
+    #[cfg_attr(feature = "serde", serde(default = "default_bottom"))]
+    pub bottom: T,
+    /// **Ours**: pressing stops this far short of the bottom (m).
+    #[cfg_attr(feature = "serde", serde(default = "default_press_margin"))]
+    pub press_margin: T,
+    /// **Ours**: width of the pressing depth limit's C1 rounding (m).
+    #[cfg_attr(feature = "serde", serde(default = "default_press_blend"))]
+    pub press_blend: T,
+}
+
+#[cfg(feature = "serde")]
+fn default_mode() -> MissionMode {
+    MissionMode::Docking
+}
+#[cfg(feature = "serde")]
+fn default_bottom<T: Real>() -> T {
+    c(0.401)
+}
+#[cfg(feature = "serde")]
+fn default_press_margin<T: Real>() -> T {
+    c(2.5e-4)
+}
+#[cfg(feature = "serde")]
+fn default_press_blend<T: Real>() -> T {
+    c(5e-4)
 }
 
 /// Impedance outer loop `MBt (Xc'' - Xd'') + BBt (Xc' - Xd') + KBt (Xc - Xd) = Fe - Fd`.
@@ -194,7 +249,10 @@ pub struct InputLimits<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct Config<T> {
     /// The controller's nominal model (may differ from the plant).
@@ -207,6 +265,9 @@ pub struct Config<T> {
     pub auto_enable: bool,
     /// Inner-loop law.
     pub law: LawKind,
+    /// Online contact estimator (**ours**; absent from a file: our defaults).
+    #[cfg_attr(feature = "serde", serde(default = "EstimatorConfig::default_values"))]
+    pub contact: EstimatorConfig<T>,
     /// Mission reference.
     pub mission: MissionConfig<T>,
     /// Impedance outer loop.
@@ -332,11 +393,16 @@ impl<T: Real> Config<T> {
             motor_start: c(1.5),
             auto_enable: true,
             law: LawKind::Ppc,
+            contact: EstimatorConfig::default_values(),
             mission: MissionConfig {
                 profile: Profile::Smoothed,
                 blend: c(1.0),
                 mouth: c(0.7646),
                 stiffness: c(80.0),
+                mode: MissionMode::Docking,
+                bottom: c(0.401),
+                press_margin: c(2.5e-4),
+                press_blend: c(5e-4),
             },
             impedance: ImpedanceConfig {
                 mass: four(10.0),
@@ -391,7 +457,49 @@ impl<T: Real> Config<T> {
         non_negative("motor_start", self.motor_start)?;
         positive("mission.blend", self.mission.blend)?;
         positive("mission.mouth", self.mission.mouth)?;
-        non_negative("mission.stiffness", self.mission.stiffness)?;
+        positive("mission.stiffness", self.mission.stiffness)?;
+        positive("mission.bottom", self.mission.bottom)?;
+        non_negative("mission.press_margin", self.mission.press_margin)?;
+        positive("mission.press_blend", self.mission.press_blend)?;
+        if self.mission.press_margin + self.mission.press_blend >= self.mission.bottom {
+            return Err(err("mission.press_margin", ConfigErrorReason::Inconsistent));
+        }
+        let e = &self.contact;
+        positive("contact.forgetting", e.forgetting)?;
+        if e.forgetting > T::one() {
+            return Err(err("contact.forgetting", ConfigErrorReason::OutOfRange));
+        }
+        non_negative("contact.prior_damping", e.prior_damping)?;
+        all_positive("contact.prior_std", &e.prior_std)?;
+        positive("contact.noise_std", e.noise_std)?;
+        positive("contact.stiffness_range", e.stiffness_range[0])?;
+        positive("contact.stiffness_range", e.stiffness_range[1])?;
+        if e.stiffness_range[0] >= e.stiffness_range[1]
+            || self.mission.stiffness < e.stiffness_range[0]
+            || self.mission.stiffness > e.stiffness_range[1]
+        {
+            return Err(err(
+                "contact.stiffness_range",
+                ConfigErrorReason::Inconsistent,
+            ));
+        }
+        non_negative("contact.damping_range", e.damping_range[0])?;
+        positive("contact.damping_range", e.damping_range[1])?;
+        if e.damping_range[0] >= e.damping_range[1]
+            || e.prior_damping < e.damping_range[0]
+            || e.prior_damping > e.damping_range[1]
+        {
+            return Err(err(
+                "contact.damping_range",
+                ConfigErrorReason::Inconsistent,
+            ));
+        }
+        positive("contact.bias_limit", e.bias_limit)?;
+        positive("contact.bias_time", e.bias_time)?;
+        non_negative("contact.engage", e.engage)?;
+        non_negative("contact.guard", e.guard)?;
+        positive("contact.excited_std", e.excited_std)?;
+        positive("contact.plan_time", e.plan_time)?;
         all_positive("impedance.mass", &self.impedance.mass)?;
         self.impedance
             .damping

@@ -6,12 +6,12 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` contact estimator). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
 
-use crate::config::{Config, InitialFunnelPolicy, LawKind, Profile};
+use crate::config::{Config, InitialFunnelPolicy, LawKind, MissionMode, Profile};
 use crate::real::Real;
 
 /// Why [`set`] refused a value.
@@ -43,6 +43,8 @@ pub enum KeyKind {
     Policy,
     /// An integer 0 ..= 2^32 - 1.
     Count,
+    /// `MissionMode`: 0 = Planned, 1 = Docking, 2 = Pressing.
+    Mode,
 }
 
 impl KeyKind {
@@ -56,6 +58,7 @@ impl KeyKind {
             Self::Profile => "enum: 0 literal, 1 smoothed",
             Self::Policy => "enum: 0 widen, 1 clamp",
             Self::Count => "integer (u32)",
+            Self::Mode => "enum: 0 planned, 1 docking, 2 pressing",
         }
     }
 }
@@ -178,6 +181,29 @@ impl PolicyK {
     }
 }
 
+struct ModeK;
+impl ModeK {
+    const KIND: KeyKind = KeyKind::Mode;
+    fn get(v: &MissionMode) -> f64 {
+        match v {
+            MissionMode::Planned => 0.0,
+            MissionMode::Docking => 1.0,
+            MissionMode::Pressing => 2.0,
+        }
+    }
+    fn set(slot: &mut MissionMode, v: f64) -> Result<(), KeyError> {
+        let i = integer(v, 2.0)?;
+        *slot = if i == 0.0 {
+            MissionMode::Planned
+        } else if i == 1.0 {
+            MissionMode::Docking
+        } else {
+            MissionMode::Pressing
+        };
+        Ok(())
+    }
+}
+
 struct Count;
 impl Count {
     const KIND: KeyKind = KeyKind::Count;
@@ -221,7 +247,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 117;
+pub const KEY_COUNT: usize = 136;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -268,6 +294,10 @@ key_table! {
     0x0201, "mission.blend", Num, (mission.blend);
     0x0202, "mission.mouth", Num, (mission.mouth);
     0x0203, "mission.stiffness", Num, (mission.stiffness);
+    0x0204, "mission.mode", ModeK, (mission.mode);
+    0x0205, "mission.bottom", Num, (mission.bottom);
+    0x0206, "mission.press_margin", Num, (mission.press_margin);
+    0x0207, "mission.press_blend", Num, (mission.press_blend);
     0x0300, "impedance.mass[0]", Num, (impedance.mass[0]);
     0x0301, "impedance.mass[1]", Num, (impedance.mass[1]);
     0x0302, "impedance.mass[2]", Num, (impedance.mass[2]);
@@ -341,6 +371,21 @@ key_table! {
     0x0902, "input_limits.speed", Num, (input_limits.speed);
     0x0903, "input_limits.rate", Num, (input_limits.rate);
     0x0904, "input_limits.force", Num, (input_limits.force);
+    0x0A00, "contact.forgetting", Num, (contact.forgetting);
+    0x0A01, "contact.prior_damping", Num, (contact.prior_damping);
+    0x0A02, "contact.prior_std[0]", Num, (contact.prior_std[0]);
+    0x0A03, "contact.prior_std[1]", Num, (contact.prior_std[1]);
+    0x0A04, "contact.noise_std", Num, (contact.noise_std);
+    0x0A05, "contact.stiffness_range[0]", Num, (contact.stiffness_range[0]);
+    0x0A06, "contact.stiffness_range[1]", Num, (contact.stiffness_range[1]);
+    0x0A07, "contact.damping_range[0]", Num, (contact.damping_range[0]);
+    0x0A08, "contact.damping_range[1]", Num, (contact.damping_range[1]);
+    0x0A09, "contact.bias_limit", Num, (contact.bias_limit);
+    0x0A0A, "contact.bias_time", Num, (contact.bias_time);
+    0x0A0B, "contact.engage", Num, (contact.engage);
+    0x0A0C, "contact.guard", Num, (contact.guard);
+    0x0A0D, "contact.excited_std", Num, (contact.excited_std);
+    0x0A0E, "contact.plan_time", Num, (contact.plan_time);
 }
 
 /// The `i`-th key of the table.
@@ -381,6 +426,7 @@ mod tests {
                 KeyKind::Real => v * 1.25 + 0.5 + i as f64 * 1e-3,
                 KeyKind::Limit => 100.0 + i as f64,
                 KeyKind::Bool | KeyKind::Law | KeyKind::Profile | KeyKind::Policy => 1.0 - v,
+                KeyKind::Mode => (v + 1.0) % 3.0,
                 KeyKind::Count => v + 7.0,
             };
             set(&mut c, *key, new).unwrap();

@@ -14,13 +14,14 @@
 
 use nalgebra::{SVector, Vector4};
 
-use crate::config::{Config, ConfigError, LawKind};
+use crate::config::{Config, ConfigError, LawKind, MissionMode};
+use crate::contact::{Estimator, EstimatorFlags, PlanStiffness};
 use crate::distribution::distribute;
 use crate::faults::{FaultCounters, Faults};
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::impedance::Admittance;
 use crate::law::{pd_force, ppc_error_acceleration};
-use crate::mission::{reference, Stage};
+use crate::mission::{reference, replan, Stage};
 use crate::model::{reduced_model, task_model, ModelError, RobotVector};
 use crate::rbf::{self, Weights, INPUTS, NEURONS};
 use crate::real::Real;
@@ -125,6 +126,44 @@ pub struct Telemetry<T> {
     pub fd: T,
     /// Task-space command `tauX`.
     pub tau_x: [T; 4],
+    /// The contact estimator.
+    pub contact: ContactTelemetry<T>,
+}
+
+/// Telemetry of the contact estimator and the re-planning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ContactTelemetry<T> {
+    /// Measured penetration `d = ye - X3` (m).
+    pub depth: T,
+    /// Raw RLS estimate `[Ke, Be]` (N/m, N s/m).
+    pub theta: [T; 2],
+    /// Estimated sensor bias `b` (N).
+    pub bias: T,
+    /// Standard deviations of `[Ke, Be]` and their covariance (`noise_std^2 P`).
+    pub std: [T; 3],
+    /// The planner's stiffness `Kp` (filtered, projected estimate; N/m).
+    pub plan_stiffness: T,
+    /// The force the mission asks for now (N); `fd` is what the loops use.
+    pub force_target: T,
+    /// `EstimatorFlags` bits.
+    pub flags: u8,
+}
+
+impl<T: Real> ContactTelemetry<T> {
+    /// Not known (e.g. across a link whose telemetry does not carry it): NaN.
+    pub fn unknown() -> Self {
+        let n = crate::real::c::<T>(f64::NAN);
+        Self {
+            depth: n,
+            theta: [n; 2],
+            bias: n,
+            std: [n; 3],
+            plan_stiffness: n,
+            force_target: n,
+            flags: 0,
+        }
+    }
 }
 
 impl<T: Real> Telemetry<T> {
@@ -144,6 +183,7 @@ impl<T: Real> Telemetry<T> {
             fe: T::zero(),
             fd: T::zero(),
             tau_x: z,
+            contact: ContactTelemetry::unknown(),
         }
     }
 }
@@ -180,6 +220,8 @@ struct State<T: Real> {
     enabled_at: T,
     mu0: T,
     admittance: Admittance<T>,
+    estimator: Estimator<T>,
+    plan_stiffness: PlanStiffness<T>,
     weights: Weights<T>,
     last_t: Option<T>,
     refused_in_row: u32,
@@ -198,6 +240,8 @@ impl<T: Real> State<T> {
             enabled_at: T::zero(),
             mu0: cfg.funnel.mu0,
             admittance: Admittance::rest(),
+            estimator: Estimator::new(&cfg.contact, cfg.mission.stiffness),
+            plan_stiffness: PlanStiffness::at(cfg.mission.stiffness),
             weights: [[T::zero(); NEURONS]; 4],
             last_t: None,
             refused_in_row: 0,
@@ -272,6 +316,11 @@ impl<T: Real> Controller<T> {
     /// The RBF weights.
     pub fn weights(&self) -> &Weights<T> {
         &self.st.weights
+    }
+
+    /// The contact estimator (its state, covariance and flag counters).
+    pub fn estimator(&self) -> &Estimator<T> {
+        &self.st.estimator
     }
 
     fn set_mode(&mut self, mode: Mode) {
@@ -397,9 +446,38 @@ impl<T: Real> Controller<T> {
             Err(_) => return self.refuse(Faults::MODEL_SINGULAR),
         };
 
-        // Impedance outer loop, off in stage 1 and while not driving.
+        // Contact estimate from the measured penetration and force, and the references
+        // re-planned for it (docs/CONTROLLER.md). Committed only with a taken step.
         let z = T::zero();
-        let fe = [z, z, s.fe, z];
+        let depth = cfg.mission.mouth - task.x[2];
+        let mut estimator = self.st.estimator;
+        estimator.update(
+            &cfg.contact,
+            cfg.mission.stiffness,
+            cfg.mission.bottom,
+            depth,
+            -task.xd[2],
+            s.fe,
+            cfg.dt,
+        );
+        let estimate = estimator.estimate(&cfg.contact);
+        let mut plan_k = self.st.plan_stiffness;
+        plan_k.update(&cfg.contact, estimate.stiffness, cfg.dt);
+        let replanned = replan(
+            &cfg.mission,
+            &reference,
+            [plan_k.k, plan_k.k_d, plan_k.k_dd],
+            estimate.damping,
+        );
+        let reference = replanned.reference;
+        // The paper's mode uses the reading as it is; the others remove the bias.
+        let fe_used = match cfg.mission.mode {
+            MissionMode::Planned => s.fe,
+            MissionMode::Docking | MissionMode::Pressing => s.fe - estimate.bias,
+        };
+
+        // Impedance outer loop, off in stage 1 and while not driving.
+        let fe = [z, z, fe_used, z];
         let fd = [z, z, reference.force, z];
         let mut next_admittance = self.st.admittance;
         if self.st.mode == Mode::Active && reference.stage != Stage::Stabilize {
@@ -475,7 +553,7 @@ impl<T: Real> Controller<T> {
                 LawKind::Pd => pd_force(&cfg.pd, &e, &e_d),
             };
             if cfg.force_feedforward {
-                tau_x[2] -= s.fe;
+                tau_x[2] -= fe_used;
             }
             let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
             let Some(d) = distribute(
@@ -504,6 +582,17 @@ impl<T: Real> Controller<T> {
         if self.st.mode == Mode::Safe {
             torques = [z; 7];
         }
+        let excited =
+            estimator.contact_steps > 0 && !estimator.flags.contains(EstimatorFlags::NO_EXCITATION);
+        if cfg.mission.mode == MissionMode::Pressing
+            && reference.stage == Stage::Dock
+            && excited
+            && replanned.unreachable
+        {
+            faults |= Faults::FORCE_UNREACHABLE;
+        }
+        self.st.estimator = estimator;
+        self.st.plan_stiffness = plan_k;
 
         self.st.telemetry = Telemetry {
             x,
@@ -519,6 +608,15 @@ impl<T: Real> Controller<T> {
             fe: s.fe,
             fd: reference.force,
             tau_x,
+            contact: ContactTelemetry {
+                depth,
+                theta: estimator.theta,
+                bias: estimator.bias,
+                std: estimator.std(&cfg.contact),
+                plan_stiffness: plan_k.k,
+                force_target: replanned.force_target,
+                flags: estimator.flags.0,
+            },
         };
         self.finish(torques, faults, margin, saturation)
     }

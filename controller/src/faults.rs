@@ -29,8 +29,11 @@ impl Faults {
     /// No valid sensor frame within the watchdog time (set by the node around the
     /// controller).
     pub const WATCHDOG: Faults = Faults(1 << 9);
+    /// Pressing mode: the estimated jack cannot give the planned force before its bottom;
+    /// the reference stops short of the bottom (not refusing).
+    pub const FORCE_UNREACHABLE: Faults = Faults(1 << 10);
     /// Number of defined flags.
-    pub const COUNT: usize = 10;
+    pub const COUNT: usize = 11;
     /// Flags that refuse the step (safe output instead of a control output).
     pub const REFUSING: Faults = Faults(
         Self::INPUT_NON_FINITE.0

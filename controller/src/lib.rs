@@ -8,12 +8,14 @@
 //! - [`mission`]: the three-stage reference `Xd`, `Fyd`.
 //! - [`impedance`], [`funnel`], [`rbf`], [`law`]: the outer loop, prescribed performance,
 //!   the network and the inner-loop laws (Section 3).
+//! - [`contact`]: online estimate of the jack's stiffness, damping and the sensor bias.
 //! - [`distribution`]: from task command to the seven actuators.
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
 pub mod config;
 pub mod config_keys;
+pub mod contact;
 pub mod controller;
 pub mod distribution;
 pub mod faults;
@@ -27,8 +29,10 @@ pub mod node;
 pub mod rbf;
 pub mod real;
 
-pub use config::{Config, ConfigError, LawKind, Profile};
-pub use controller::{Command, Controller, Mode, Output, Sensors, Status, Telemetry};
+pub use config::{Config, ConfigError, LawKind, MissionMode, Profile};
+pub use controller::{
+    Command, ContactTelemetry, Controller, Mode, Output, Sensors, Status, Telemetry,
+};
 pub use faults::{FaultCounters, Faults};
 pub use mission::Stage;
 pub use real::Real;

@@ -195,3 +195,128 @@ pub fn reference<T: Real>(cfg: &MissionConfig<T>, t: T) -> Reference<T> {
         force,
     }
 }
+
+/// Full insertion depth past the mouth (m): the plug rod length.
+pub const FULL_DEPTH: f64 = 0.7646 - Y_END;
+
+/// A reference re-planned for the estimated jack.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Replanned<T> {
+    /// The consistent pair `Xd`, `Fd` the loops use.
+    pub reference: Reference<T>,
+    /// The force the mission asks for at this instant (N): `Fd` in docking; the plan's
+    /// ramp in pressing, whatever the jack can give.
+    pub force_target: T,
+    /// Pressing: the estimated jack needs more than the depth limit for the plan's final
+    /// force.
+    pub unreachable: bool,
+}
+
+/// C1 rounding of `min(x, hi)` over `[hi - w, hi + w]`: value, slope, curvature.
+fn soft_min<T: Real>(x: T, hi: T, w: T) -> (T, T, T) {
+    let u = x - (hi - w);
+    if u <= T::zero() {
+        (x, T::one(), T::zero())
+    } else if u >= w * c(2.0) {
+        (hi, T::zero(), T::zero())
+    } else {
+        let q = w * c(4.0);
+        (
+            hi - w + u - u * u / q,
+            T::one() - u * c(2.0) / q,
+            -c::<T>(2.0) / q,
+        )
+    }
+}
+
+/// Re-plans the nominal reference for the estimated jack (docs/CONTROLLER.md, "Mission
+/// modes"). `k` is the planner's stiffness `[Kp, Kp', Kp'']` (the filtered estimate),
+/// `damping` the estimated `Be`.
+///
+/// - Planned: unchanged.
+/// - Docking: `Xd` unchanged; `Fd = max(0, Kp (ye - Xd3) - Be Xd3')`, the force the
+///   estimated jack gives on the plan, so that position and force references agree.
+/// - Pressing: the force ramp `F = stiffness max(0, ye - Xd3_nominal)` is the target; the
+///   depth reference is `D = F / Kp` (with exact first and second derivatives through
+///   `Kp'`, `Kp''`) when `Kp (bottom - press_margin)` covers the final force; otherwise
+///   (`unreachable`) the nominal depth profile scaled to end at that limit, so the plug
+///   decelerates as the plan does and stops short of the bottom. Both are equal to
+///   `min(F / Kp, depth limit / full depth)`, continuous in `Kp`. A C1 rounding into the
+///   limit guards any profile. `Fd = Kp D`.
+pub fn replan<T: Real>(
+    cfg: &MissionConfig<T>,
+    nominal: &Reference<T>,
+    k: [T; 3],
+    damping: T,
+) -> Replanned<T> {
+    let z = T::zero();
+    let mut r = *nominal;
+    let (kp, kp_d, kp_dd) = (k[0], k[1], k[2]);
+    let depth = cfg.mouth - nominal.x[2];
+    match cfg.mode {
+        crate::config::MissionMode::Planned => Replanned {
+            reference: r,
+            force_target: nominal.force,
+            unreachable: false,
+        },
+        crate::config::MissionMode::Docking => {
+            r.force = if depth > z {
+                (kp * depth - damping * nominal.xd[2]).max(z)
+            } else {
+                z
+            };
+            Replanned {
+                reference: r,
+                force_target: r.force,
+                unreachable: false,
+            }
+        }
+        crate::config::MissionMode::Pressing => {
+            let limit = cfg.bottom - cfg.press_margin;
+            let final_force = cfg.stiffness * c(FULL_DEPTH);
+            let unreachable = final_force > kp * limit;
+            if depth <= z {
+                r.force = z;
+                return Replanned {
+                    reference: r,
+                    force_target: z,
+                    unreachable,
+                };
+            }
+            // The plan's force ramp and its derivatives.
+            let f = cfg.stiffness * depth;
+            let f_d = -cfg.stiffness * nominal.xd[2];
+            let f_dd = -cfg.stiffness * nominal.xdd[2];
+            // D = F / Kp when the jack can give the final force before the limit; else
+            // the plan's depth profile scaled to end at the limit (smooth, the plan's own
+            // stop): D = min(F / Kp, depth limit / full depth).
+            let ratio = limit / c(FULL_DEPTH);
+            let (d, d_d, d_dd) = if unreachable {
+                (
+                    depth * ratio,
+                    -nominal.xd[2] * ratio,
+                    -nominal.xdd[2] * ratio,
+                )
+            } else {
+                (
+                    f / kp,
+                    f_d / kp - f * kp_d / (kp * kp),
+                    f_dd / kp - f_d * kp_d * c(2.0) / (kp * kp) - f * kp_dd / (kp * kp)
+                        + f * kp_d * kp_d * c(2.0) / (kp * kp * kp),
+                )
+            };
+            let (ds, g1, g2) = soft_min(d, limit, cfg.press_blend);
+            let ds_d = g1 * d_d;
+            let ds_dd = g2 * d_d * d_d + g1 * d_dd;
+            r.x[2] = cfg.mouth - ds;
+            r.xd[2] = -ds_d;
+            r.xdd[2] = -ds_dd;
+            r.force = kp * ds;
+            Replanned {
+                reference: r,
+                force_target: f,
+                unreachable,
+            }
+        }
+    }
+}

@@ -89,6 +89,15 @@ impl Endpoint for InProcessF32 {
                 fe: f64::from(t.fe),
                 fd: f64::from(t.fd),
                 tau_x: w(t.tau_x),
+                contact: controller::ContactTelemetry {
+                    depth: f64::from(t.contact.depth),
+                    theta: t.contact.theta.map(f64::from),
+                    bias: f64::from(t.contact.bias),
+                    std: t.contact.std.map(f64::from),
+                    plan_stiffness: f64::from(t.contact.plan_stiffness),
+                    force_target: f64::from(t.contact.force_target),
+                    flags: t.contact.flags,
+                },
             },
         })
     }
@@ -180,6 +189,7 @@ pub fn fly(
     let dt = config.dt;
     let steps = (scenario.duration / dt).round() as u64;
     let mut noise = SensorNoise::new(scenario.noise);
+    let mut force_sensor = crate::world::force_sensor::ForceSensor::new(scenario.force_sensor);
     let mut rows = Vec::with_capacity(steps as usize + 1);
     let mut enabled_at = None;
     let start = Instant::now();
@@ -191,7 +201,7 @@ pub fn fly(
             t,
             q: q.into(),
             qd: qd.into(),
-            fe: contact.force,
+            fe: force_sensor.read(contact.force),
         };
         noise.apply(&mut sensors);
         let out = endpoint.exchange(k, &sensors).map_err(RunError::Endpoint)?;
@@ -202,14 +212,35 @@ pub fn fly(
             t,
             &plant,
             task_vector(&config.params, &q).into(),
-            contact.force,
+            &contact,
+            sensors.fe,
             &out,
         );
-        // The plan is the host's to know: over a link the controller's telemetry is
-        // decimated and held, and would lag the ramp.
+        // The nominal plan is the host's to know: over a link the controller's telemetry
+        // is decimated and held, and would lag the ramp. What the controller re-planned
+        // for its estimate of the jack only it knows: Fd in docking, Xd3 and Fd in
+        // pressing come from its telemetry (when the link carries them).
         let plan = controller::mission::reference(&scenario.controller.mission, t);
+        row.contact.fd_plan = plan.force;
         row.xd = plan.x;
         row.fd = plan.force;
+        let tel = &out.telemetry;
+        match scenario.controller.mission.mode {
+            controller::MissionMode::Planned => {}
+            controller::MissionMode::Docking => {
+                if tel.fd.is_finite() {
+                    row.fd = tel.fd;
+                }
+            }
+            controller::MissionMode::Pressing => {
+                row.contact.fd_plan = scenario.controller.mission.stiffness
+                    * (scenario.controller.mission.mouth - plan.x[2]).max(0.0);
+                if tel.fd.is_finite() && tel.x_plan[2].is_finite() {
+                    row.fd = tel.fd;
+                    row.xd = tel.x_plan;
+                }
+            }
+        }
         rows.push(row);
         if k < steps {
             plant.step(&out.torques).map_err(RunError::Plant)?;

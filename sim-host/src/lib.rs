@@ -1,4 +1,5 @@
-//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]), scenarios,
+//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]) and its world
+//! models ([`world`]: the jack contact, the force sensor), scenarios,
 //! the closed loop and its records, and the command-line tools built on them.
 pub mod closed_loop;
 pub mod commands;
@@ -8,3 +9,4 @@ pub mod plots;
 pub mod scenario;
 pub mod summary;
 pub mod trace;
+pub mod world;

@@ -15,35 +15,12 @@ use controller::model::dynamics::{free_floating, robot_bodies};
 use controller::model::kinematics::{cross, perp, rotate, target_point, target_point_jacobian};
 use controller::model::{Params, RobotVector, TargetVector};
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// 12x12 matrix over `z = [q, qt]`.
 pub type ChainMatrix = SMatrix<f64, 12, 12>;
 
-/// The docking jack, fixed on the carrier (notes Section 3 and 6).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Environment {
-    /// Contact stiffness along the insertion axis `Ke` (N/m).
-    pub stiffness: f64,
-    /// Contact damping along the insertion axis `Be` (N s/m). Our choice: 2.
-    pub damping: f64,
-    /// Jack mouth on the carrier y0 axis, `ye` (m).
-    pub mouth: f64,
-    /// Jack depth (m): the plug rod length.
-    pub depth: f64,
-}
-
-impl Default for Environment {
-    fn default() -> Self {
-        Self {
-            stiffness: 80.0,
-            damping: 2.0,
-            mouth: 0.7646,
-            depth: 0.4,
-        }
-    }
-}
+pub use crate::world::contact::{Environment, JackForce};
 
 /// Plant configuration: the true parameters (not the controller's nominal ones).
 #[derive(Clone, Copy, Debug)]
@@ -99,8 +76,12 @@ pub struct Contact {
     pub tip: Vector2<f64>,
     /// Insertion depth past the mouth (m, > 0 in contact).
     pub depth: f64,
-    /// Force of the jack on the plug along carrier +y (N, >= 0).
+    /// Penetration rate `d'` (m/s).
+    pub rate: f64,
+    /// Total force of the jack on the plug along carrier +y (N).
     pub force: f64,
+    /// The force by part (jack, bottom, friction).
+    pub parts: JackForce,
 }
 
 /// Result of one evaluation of the constrained dynamics.
@@ -317,13 +298,14 @@ impl Plant {
         let tip = rotate(-th0, &(tip_w - o0));
         let rate = rotate(-th0, &(v_tip - v_cp));
         let depth = env.mouth - tip.y;
-        let force = if depth > 0.0 {
-            // Unilateral: the jack pushes, it never pulls.
-            (env.stiffness * depth - env.damping * rate.y).max(0.0)
-        } else {
-            0.0
-        };
-        Contact { tip, depth, force }
+        let parts = env.force(depth, -rate.y);
+        Contact {
+            tip,
+            depth,
+            rate: -rate.y,
+            force: parts.total(),
+            parts,
+        }
     }
 
     /// Generalized force of the contact pair: `f` on the plug tip, `-f` on the carrier at
@@ -451,11 +433,7 @@ impl Plant {
             qtd.z,
         );
         let c = self.contact(&self.z, &self.zd);
-        let potential = if c.depth > 0.0 {
-            0.5 * self.config.environment.stiffness * c.depth * c.depth
-        } else {
-            0.0
-        };
+        let potential = self.config.environment.potential(c.depth);
         Invariants {
             linear: [linear.x, linear.y],
             angular,

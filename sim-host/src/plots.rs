@@ -965,6 +965,7 @@ mod tests {
                     funnel_margin: 1.0,
                     saturation: 1.0,
                     mode: u8::from(t >= 1.5),
+                    contact: Default::default(),
                 }
             })
             .collect()

@@ -10,6 +10,7 @@ use controller::model::{Params, RobotVector, TargetVector};
 use serde::{Deserialize, Serialize};
 
 use crate::plant::{Environment, PlantConfig};
+use crate::world::force_sensor::ForceSensorConfig;
 
 /// Initial state at capture.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,6 +104,9 @@ pub struct Scenario {
     pub controller: Config<f64>,
     /// Sensor noise.
     pub noise: Noise,
+    /// The contact force sensor (bias, seeded noise).
+    #[serde(default)]
+    pub force_sensor: ForceSensorConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -125,6 +129,7 @@ impl Default for Scenario {
             environment: Environment::default(),
             controller,
             noise: Noise::default(),
+            force_sensor: ForceSensorConfig::default(),
         }
     }
 }
@@ -185,11 +190,12 @@ impl Scenario {
         if self.plant.substeps == 0 {
             return bad("`plant.substeps` must be >= 1".into());
         }
-        let env = &self.environment;
-        if !(env.stiffness >= 0.0 && env.damping >= 0.0 && env.mouth.is_finite() && env.depth > 0.0)
-        {
-            return bad("`environment`: stiffness and damping must be >= 0, depth > 0".into());
-        }
+        self.environment
+            .validate()
+            .map_err(ScenarioError::Invalid)?;
+        self.force_sensor
+            .validate()
+            .map_err(ScenarioError::Invalid)?;
         self.controller
             .validated()
             .map_err(|e| ScenarioError::Invalid(format!("controller: {e}")))?;

@@ -53,9 +53,82 @@ pub struct Claim {
     pub achieved: f64,
     /// Unit.
     pub unit: String,
-    /// Pass or fail.
-    pub pass: bool,
+    /// Pass (`true`), fail (`false`), or not evaluated (`null`: no data in its window).
+    pub pass: Option<bool>,
+    /// `"pass"`, `"fail"` or `"not evaluated"`.
+    pub status: String,
+    /// Samples in the claim's window.
+    pub samples: usize,
 }
+
+impl Claim {
+    /// A claim over `samples` values whose worst is `achieved`; `pass` is only decided
+    /// when the window had data.
+    pub fn evaluated(
+        claim: &str,
+        bound: f64,
+        achieved: Option<f64>,
+        unit: &str,
+        samples: usize,
+        pass: impl FnOnce(f64) -> bool,
+    ) -> Self {
+        let pass = achieved.filter(|_| samples > 0).map(pass);
+        Self {
+            claim: claim.into(),
+            bound,
+            achieved: achieved.unwrap_or(f64::NAN),
+            unit: unit.into(),
+            pass,
+            status: match pass {
+                Some(true) => "pass",
+                Some(false) => "fail",
+                None => "not evaluated",
+            }
+            .into(),
+            samples,
+        }
+    }
+}
+
+/// The contact: the estimator against the plant's truth, and the mission mode's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct ContactSummary {
+    /// `planned`, `docking` or `pressing`.
+    pub mode: String,
+    /// The plant's jack stiffness `Ke` (N/m) and damping `Be` (N s/m).
+    pub true_stiffness: f64,
+    /// True `Be`.
+    pub true_damping: f64,
+    /// The force sensor's bias (N).
+    pub true_bias: f64,
+    /// What the mission assumed (N/m).
+    pub assumed_stiffness: f64,
+    /// First step with the plug past the mouth (s).
+    pub first_contact: Option<f64>,
+    /// Final raw estimate `[Ke, Be]`, bias, and the stiffness std (N/m).
+    pub final_estimate: [f64; 4],
+    /// Final relative stiffness error `|Ke^ - Ke| / Ke`.
+    pub stiffness_error: Option<f64>,
+    /// Contact time after which `|Ke^ - Ke| <= 5 %` of `Ke` for good (ms).
+    pub converged_5pct_ms: Option<f64>,
+    /// Same for 1 %.
+    pub converged_1pct_ms: Option<f64>,
+    /// Steps with `FORCE_UNREACHABLE` and the first such time (s).
+    pub force_unreachable_steps: usize,
+    /// First `FORCE_UNREACHABLE` (s).
+    pub force_unreachable_from: Option<f64>,
+    /// Largest load on the hard bottom (N): 0 means it was never touched.
+    pub peak_bottom_force: f64,
+    /// Final true depth (m) and its margin to the bottom (m).
+    pub bottom_margin: f64,
+    /// Steps with each estimator flag (contact, no excitation, out of range, non-finite,
+    /// bias limit).
+    pub estimator_flag_steps: [usize; 5],
+}
+
+/// The force claim's window, by the plan: the nominal plan's depth at or beyond this
+/// fraction of the full depth (the last 10 % of the planned insertion).
+pub const FORCE_WINDOW_FRACTION: f64 = 0.9;
 
 /// The whole summary.
 #[derive(Clone, Debug, Serialize)]
@@ -70,18 +143,35 @@ pub struct Summary {
     pub force_error_above_30n: Option<f64>,
     /// Samples with `Fd >= 30 N`.
     pub force_samples_above_30n: usize,
-    /// Steps after enable with some `|e_i| >= kappa mu` (e = X - Xc).
+    /// `max |Fe - Fd|` over the force claim's window (the last 10 % of the planned
+    /// insertion; `Fd` the mission's target), with its samples and start.
+    pub force_error: Option<f64>,
+    /// Samples in the force window.
+    pub force_samples: usize,
+    /// Start of the force window (s).
+    pub force_window_from: Option<f64>,
+    /// Steps after enable with some `|e_i| >= kappa mu`, `e = X - Xc` with the plant's
+    /// TRUE `X` (the claim).
     pub funnel_violations: usize,
-    /// Largest `|e_i| / mu` after enable.
+    /// Largest true `|e_i| / mu` after enable.
     pub funnel_peak_ratio: f64,
+    /// Same with the controller's measured `e` (telemetry).
+    pub funnel_violations_measured: usize,
+    /// Largest measured `|e_i| / mu`.
+    pub funnel_peak_ratio_measured: f64,
     /// Peak `|tau_i|` (N m), `[tau0..tau6]`.
     pub peak_torques: [f64; 7],
     /// Peak `|tau_i|` after the first second of each stage transient... over stage 3 only (N m).
     pub peak_torques_stage3: [f64; 7],
     /// Final insertion depth past the jack mouth (m).
     pub insertion_depth: f64,
-    /// Inserted to the full depth (within 1 mm).
+    /// Docking: at full depth within 1 mm, either side. Pressing: the final force within
+    /// 0.5 N of the target and the bottom never loaded.
     pub inserted: bool,
+    /// The contact and its estimate.
+    pub contact: ContactSummary,
+    /// Lines for the report (faults of the mission mode).
+    pub notes: Vec<String>,
     /// Steps with any fault flag.
     pub fault_steps: usize,
     /// Steps saturated.
@@ -174,23 +264,55 @@ pub fn summarize(
         })
         .collect::<Vec<_>>();
     let above: Vec<&TraceRow> = rows.iter().filter(|r| r.fd >= 30.0).collect();
-    let force_error = above.iter().map(|r| (r.fe - r.fd).abs()).reduce(f64::max);
-    let mut violations = 0;
-    let mut peak_ratio: f64 = 0.0;
-    for r in rows.iter().filter(|r| r.enabled()) {
-        let mut violated = false;
-        for i in 0..4 {
-            let bound = if r.e[i] >= 0.0 {
-                f.kappa_hi[i]
-            } else {
-                f.kappa_lo[i]
-            };
-            let ratio = r.e[i].abs() / (bound * r.mu);
-            peak_ratio = peak_ratio.max(ratio);
-            violated |= ratio >= 1.0;
+    let force_error_30 = above.iter().map(|r| (r.fe - r.fd).abs()).reduce(f64::max);
+    let mission = &scenario.controller.mission;
+    let mode = scenario.controller.mission.mode;
+    let pressing = mode == controller::MissionMode::Pressing;
+    let full = scenario.environment.depth;
+    // The force window by the plan: the nominal plan's last 10 % of insertion.
+    let in_window = |r: &&TraceRow| {
+        let plan = controller::mission::reference(mission, r.t);
+        mission.mouth - plan.x[2] >= FORCE_WINDOW_FRACTION * controller::mission::FULL_DEPTH
+    };
+    let window: Vec<&TraceRow> = rows.iter().filter(in_window).collect();
+    let target = |r: &TraceRow| if pressing { r.contact.fd_plan } else { r.fd };
+    let force_error = window
+        .iter()
+        .map(|r| (r.fe - target(r)).abs())
+        .reduce(f64::max);
+    let funnel = |e: &dyn Fn(&TraceRow) -> [f64; 4]| {
+        let mut violations = 0;
+        let mut peak: f64 = 0.0;
+        let mut samples = 0;
+        for r in rows.iter().filter(|r| r.enabled()) {
+            let e = e(r);
+            if !e.iter().all(|v| v.is_finite()) || !r.mu.is_finite() {
+                continue;
+            }
+            samples += 1;
+            let mut violated = false;
+            for i in 0..4 {
+                let bound = if e[i] >= 0.0 {
+                    f.kappa_hi[i]
+                } else {
+                    f.kappa_lo[i]
+                };
+                let ratio = e[i].abs() / (bound * r.mu);
+                peak = peak.max(ratio);
+                violated |= ratio >= 1.0;
+            }
+            violations += usize::from(violated);
         }
-        violations += usize::from(violated);
-    }
+        (violations, peak, samples)
+    };
+    let (violations, peak_ratio, funnel_samples) = funnel(&|r| {
+        let mut e = [0.0; 4];
+        for i in 0..4 {
+            e[i] = r.x[i] - r.xc[i];
+        }
+        e
+    });
+    let (violations_measured, peak_ratio_measured, _) = funnel(&|r| r.e);
     let mut peak = [0.0f64; 7];
     let mut peak3 = [0.0f64; 7];
     for r in rows {
@@ -204,69 +326,120 @@ pub fn summarize(
     let depth = rows
         .last()
         .map_or(0.0, |r| scenario.environment.mouth - r.x[2]);
-    let inserted = depth >= scenario.environment.depth - 1e-3;
+    let contact = contact_summary(scenario, rows);
+    let final_force = rows.last().map(|r| r.fe);
+    let final_target = mission.stiffness * controller::mission::FULL_DEPTH;
+    let bottomed = contact.peak_bottom_force > 0.0;
+    let (inserted, insertion_claim) = if pressing {
+        let err = final_force.map(|f| (f - final_target).abs());
+        let ok = err.is_some_and(|e| e < 0.5) && !bottomed;
+        (
+            ok,
+            Claim::evaluated(
+                "pressing: final force within 0.5 N of the target, bottom never loaded",
+                0.5,
+                err.map(|e| if bottomed { f64::INFINITY } else { e }),
+                "N",
+                rows.len(),
+                |_| ok,
+            ),
+        )
+    } else {
+        let ok = (depth - full).abs() <= 1e-3;
+        (
+            ok,
+            Claim::evaluated(
+                "plug inserted to full depth (|depth - 0.4 m| <= 1 mm)",
+                1e-3,
+                (!rows.is_empty()).then_some((depth - full).abs()),
+                "m",
+                rows.len(),
+                |a| a <= 1e-3,
+            ),
+        )
+    };
 
-    let mut att: f64 = 0.0;
-    let mut pos: f64 = 0.0;
+    let mut att: Option<f64> = None;
+    let mut pos: Option<f64> = None;
+    let mut acc_samples = 0;
     for s in &stages {
         if let Some(a) = &s.converged {
-            att = att.max(a.vs_plan[0]).max(a.vs_plan[3]);
-            pos = pos.max(a.vs_plan[1]).max(a.vs_plan[2]);
+            acc_samples += 1;
+            att = Some(att.unwrap_or(0.0).max(a.vs_plan[0]).max(a.vs_plan[3]));
+            pos = Some(pos.unwrap_or(0.0).max(a.vs_plan[1]).max(a.vs_plan[2]));
         }
     }
-    let claim = |claim: &str, bound: f64, achieved: f64, unit: &str| Claim {
-        claim: claim.into(),
-        bound,
-        achieved,
-        unit: unit.into(),
-        pass: achieved < bound,
+    let force_claim = if pressing {
+        "force |Fe - Fd| over the last 10 % of the planned insertion (Fd: the plan's ramp)"
+    } else {
+        "force |Fe - Fd| over the last 10 % of the planned insertion"
     };
-    let mut claims = vec![
-        claim(
+    let claims = vec![
+        Claim::evaluated(
             "attitude accuracy (carrier, plug), all stages after funnel convergence",
             0.5,
             att,
             "deg",
+            acc_samples,
+            |a| a < 0.5,
         ),
-        claim(
+        Claim::evaluated(
             "plug position accuracy, all stages after funnel convergence",
             1e-3,
             pos,
             "m",
+            acc_samples,
+            |a| a < 1e-3,
         ),
-        claim(
-            "force accuracy once Fd >= 30 N",
-            0.5,
-            force_error.unwrap_or(f64::INFINITY),
-            "N",
-        ),
-        claim(
-            "errors inside the funnel after enable (steps outside)",
+        Claim::evaluated(force_claim, 0.5, force_error, "N", window.len(), |a| {
+            a < 0.5
+        }),
+        Claim::evaluated(
+            "errors (true X - Xc) inside the funnel after enable (steps outside)",
             1.0,
-            violations as f64,
+            Some(violations as f64),
             "steps",
+            funnel_samples,
+            |a| a < 1.0,
         ),
+        insertion_claim,
     ];
-    claims.push(Claim {
-        claim: "plug inserted to full depth".into(),
-        bound: scenario.environment.depth,
-        achieved: depth,
-        unit: "m".into(),
-        pass: inserted,
-    });
+    let mut notes = Vec::new();
+    if let Some(t) = contact.force_unreachable_from {
+        notes.push(format!(
+            "FORCE_UNREACHABLE from t = {t:.3} s: the estimated jack (Ke^ = {:.1} N/m) cannot give {:.1} N before its bottom; the plug stopped at {:.4} m, {:.2} mm short of the bottom",
+            contact.final_estimate[0],
+            final_target,
+            depth,
+            contact.bottom_margin * 1e3
+        ));
+    }
+    if bottomed {
+        notes.push(format!(
+            "the plug loaded the jack's hard bottom (peak {:.2} N)",
+            contact.peak_bottom_force
+        ));
+    }
     let sim_time = rows.last().map_or(0.0, |r| r.t);
     Summary {
         scenario: scenario.name.clone(),
         controller: controller.into(),
         stages,
-        force_error_above_30n: force_error,
+        force_error_above_30n: force_error_30,
         force_samples_above_30n: above.len(),
+        force_error,
+        force_samples: window.len(),
+        force_window_from: window.first().map(|r| r.t),
         funnel_violations: violations,
         funnel_peak_ratio: peak_ratio,
+        funnel_violations_measured: violations_measured,
+        funnel_peak_ratio_measured: peak_ratio_measured,
         peak_torques: peak,
         peak_torques_stage3: peak3,
         insertion_depth: depth,
         inserted,
+        contact,
+        notes,
         fault_steps: rows.iter().filter(|r| r.faults != 0).count(),
         saturated_steps: rows.iter().filter(|r| r.saturation < 1.0).count(),
         enabled_at: run.enabled_at,
@@ -284,9 +457,9 @@ pub fn summarize(
 }
 
 impl Summary {
-    /// All claims pass.
+    /// All claims pass (a claim not evaluated is not a pass).
     pub fn all_pass(&self) -> bool {
-        self.claims.iter().all(|c| c.pass)
+        self.claims.iter().all(|c| c.pass == Some(true))
     }
 
     /// The one-screen table.
@@ -302,9 +475,29 @@ impl Summary {
                 c.claim,
                 format!("{:.4} {}", c.bound, c.unit),
                 format!("{:.3e}", c.achieved),
-                if c.pass { "PASS" } else { "FAIL" }
+                match c.pass {
+                    Some(true) => "PASS",
+                    Some(false) => "FAIL",
+                    None => "NOT EVALUATED (no data in its window)",
+                }
             );
         }
+        for n in &self.notes {
+            s += &format!("note: {n}\n");
+        }
+        let c = &self.contact;
+        s += &format!(
+            "contact ({}): jack {:.1} N/m (assumed {:.1}); estimate Ke^ {:.2} N/m, Be^ {:.2} N s/m, bias^ {:.3} N (std {:.2} N/m); within 5 % after {} ms, 1 % after {} ms of contact\n",
+            c.mode,
+            c.true_stiffness,
+            c.assumed_stiffness,
+            c.final_estimate[0],
+            c.final_estimate[1],
+            c.final_estimate[2],
+            c.final_estimate[3],
+            c.converged_5pct_ms.map_or("-".into(), |v| format!("{v:.0}")),
+            c.converged_1pct_ms.map_or("-".into(), |v| format!("{v:.0}")),
+        );
         for st in &self.stages {
             for (name, a) in [("converged", &st.converged), ("steady", &st.steady)] {
                 if let Some(a) = a {
@@ -324,9 +517,70 @@ impl Summary {
                 .join(", ")
         );
         s += &format!(
-            "funnel peak |e|/mu {:.3}, fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
-            self.funnel_peak_ratio, self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
+            "funnel peak |e|/mu {:.3} true ({} steps out), {:.3} measured ({} steps out), fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
+            self.funnel_peak_ratio, self.funnel_violations, self.funnel_peak_ratio_measured, self.funnel_violations_measured, self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
         );
         s
+    }
+}
+
+/// Contact time after which `|Ke^ - Ke| <= tol Ke` at every later contact step (ms).
+fn converged_after(rows: &[TraceRow], first: f64, ke: f64, tol: f64) -> Option<f64> {
+    let contact: Vec<&TraceRow> = rows.iter().filter(|r| r.t >= first).collect();
+    let last_bad = contact
+        .iter()
+        .rposition(|r| !((r.contact.est.theta[0] - ke).abs() <= tol * ke));
+    match last_bad {
+        None => contact.first().map(|_| 0.0),
+        Some(i) => contact.get(i + 1).map(|r| (r.t - first) * 1e3),
+    }
+}
+
+fn contact_summary(scenario: &crate::scenario::Scenario, rows: &[TraceRow]) -> ContactSummary {
+    let env = &scenario.environment;
+    let first_contact = rows.iter().find(|r| r.contact.depth > 0.0).map(|r| r.t);
+    let last = rows.last().map(|r| r.contact.est);
+    let final_estimate = last.map_or([f64::NAN; 4], |e| {
+        [e.theta[0], e.theta[1], e.bias, e.std[0]]
+    });
+    let unreachable: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| r.faults & controller::Faults::FORCE_UNREACHABLE.0 != 0)
+        .collect();
+    let mut flag_steps = [0usize; 5];
+    for r in rows {
+        for (bit, n) in flag_steps.iter_mut().enumerate() {
+            *n += usize::from(r.contact.est.flags & (1 << bit) != 0);
+        }
+    }
+    let final_depth = rows.last().map_or(0.0, |r| r.contact.depth);
+    ContactSummary {
+        mode: match scenario.controller.mission.mode {
+            controller::MissionMode::Planned => "planned",
+            controller::MissionMode::Docking => "docking",
+            controller::MissionMode::Pressing => "pressing",
+        }
+        .into(),
+        true_stiffness: env.stiffness,
+        true_damping: env.damping,
+        true_bias: scenario.force_sensor.bias,
+        assumed_stiffness: scenario.controller.mission.stiffness,
+        first_contact,
+        final_estimate,
+        stiffness_error: final_estimate[0]
+            .is_finite()
+            .then(|| (final_estimate[0] - env.stiffness).abs() / env.stiffness),
+        converged_5pct_ms: first_contact
+            .and_then(|t| converged_after(rows, t, env.stiffness, 0.05)),
+        converged_1pct_ms: first_contact
+            .and_then(|t| converged_after(rows, t, env.stiffness, 0.01)),
+        force_unreachable_steps: unreachable.len(),
+        force_unreachable_from: unreachable.first().map(|r| r.t),
+        peak_bottom_force: rows
+            .iter()
+            .map(|r| r.contact.parts.bottom)
+            .fold(0.0, f64::max),
+        bottom_margin: env.bottom - final_depth,
+        estimator_flag_steps: flag_steps,
     }
 }

@@ -4,10 +4,10 @@ use std::io::Write;
 
 use controller::Output;
 
-use crate::plant::Plant;
+use crate::plant::{Contact, Plant};
 
 /// The required columns, in order (issue: exact header names); more follow.
-pub const REQUIRED_COLUMNS: [&str; 59] = [
+pub const REQUIRED_COLUMNS: [&str; 78] = [
     "t",
     "x0",
     "y0",
@@ -68,6 +68,26 @@ pub const REQUIRED_COLUMNS: [&str; 59] = [
     "saturation",
     "mode",
     "enabled",
+    // The contact: true plant, sensor, and the controller's estimate (docs/CONTROLLER.md).
+    "depth",
+    "depth_rate",
+    "F_jack",
+    "F_bottom",
+    "F_friction",
+    "Fe_meas",
+    "Fd_plan",
+    "est_depth",
+    "Ke_hat",
+    "Be_hat",
+    "bias_hat",
+    "Ke_std",
+    "Be_std",
+    "KeBe_cov",
+    "Ke_plan",
+    "F_target",
+    "est_flags",
+    "Xd3_ctrl",
+    "Fd_ctrl",
 ];
 
 /// One step of the closed loop.
@@ -111,12 +131,56 @@ pub struct TraceRow {
     pub saturation: f64,
     /// Mode (0 standby, 1 active, 2 safe).
     pub mode: u8,
+    /// The contact.
+    pub contact: ContactRow,
+}
+
+/// The contact in one step: what the plant did, what the sensor read, what the controller
+/// estimated and asked for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRow {
+    /// True penetration past the mouth (m).
+    pub depth: f64,
+    /// True penetration rate (m/s).
+    pub rate: f64,
+    /// The true force by part (N).
+    pub parts: crate::plant::JackForce,
+    /// The force sensor's reading (N).
+    pub fe_meas: f64,
+    /// The nominal plan's force (the host's `mission::reference`; in pressing, the ramp).
+    pub fd_plan: f64,
+    /// The controller's estimator and re-planning (NaN when the link does not carry them).
+    pub est: controller::ContactTelemetry<f64>,
+    /// The controller's `Xd3` and `Fd` (telemetry).
+    pub ctrl: [f64; 2],
+}
+
+impl Default for ContactRow {
+    fn default() -> Self {
+        Self {
+            depth: 0.0,
+            rate: 0.0,
+            parts: crate::plant::JackForce::default(),
+            fe_meas: 0.0,
+            fd_plan: 0.0,
+            est: controller::ContactTelemetry::unknown(),
+            ctrl: [f64::NAN; 2],
+        }
+    }
 }
 
 impl TraceRow {
     /// Assembles a row from the plant and the controller's output.
-    pub fn new(t: f64, plant: &Plant, x: [f64; 4], fe: f64, out: &Output<f64>) -> Self {
+    pub fn new(
+        t: f64,
+        plant: &Plant,
+        x: [f64; 4],
+        contact: &Contact,
+        fe_meas: f64,
+        out: &Output<f64>,
+    ) -> Self {
         let tel = &out.telemetry;
+        let fe = contact.force;
         Self {
             t,
             q: plant.q().into(),
@@ -140,6 +204,15 @@ impl TraceRow {
                 controller::Mode::Standby => 0,
                 controller::Mode::Active => 1,
                 controller::Mode::Safe => 2,
+            },
+            contact: ContactRow {
+                depth: contact.depth,
+                rate: contact.rate,
+                parts: contact.parts,
+                fe_meas,
+                fd_plan: tel.fd,
+                est: tel.contact,
+                ctrl: [tel.x_plan[2], tel.fd],
             },
         }
     }
@@ -174,6 +247,33 @@ impl TraceRow {
         push(self.saturation);
         v.push(self.mode.to_string());
         v.push(u8::from(self.enabled()).to_string());
+        let c = &self.contact;
+        let e = &c.est;
+        let mut push = |x: f64| v.push(format!("{x}"));
+        for x in [
+            c.depth,
+            c.rate,
+            c.parts.jack,
+            c.parts.bottom,
+            c.parts.friction,
+            c.fe_meas,
+            c.fd_plan,
+            e.depth,
+            e.theta[0],
+            e.theta[1],
+            e.bias,
+            e.std[0],
+            e.std[1],
+            e.std[2],
+            e.plan_stiffness,
+            e.force_target,
+        ] {
+            push(x);
+        }
+        v.push(e.flags.to_string());
+        let mut push = |x: f64| v.push(format!("{x}"));
+        push(c.ctrl[0]);
+        push(c.ctrl[1]);
         v
     }
 }

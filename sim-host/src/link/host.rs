@@ -648,6 +648,7 @@ impl<T: Transport> HostLink<T> {
                 fe: f64::from(tl.fe),
                 fd: f64::from(tl.fd),
                 tau_x: nan4,
+                contact: controller::ContactTelemetry::unknown(),
             },
             None => Telemetry {
                 x: nan4,
@@ -663,6 +664,7 @@ impl<T: Transport> HostLink<T> {
                 fe: f64::NAN,
                 fd: reference.force,
                 tau_x: nan4,
+                contact: controller::ContactTelemetry::unknown(),
             },
         };
         Output {
