@@ -9,7 +9,9 @@
 mod common;
 
 use controller::config::MissionMode;
-use controller::contact::{Estimator, EstimatorConfig, EstimatorFlags, PlanStiffness};
+use controller::contact::{
+    ContactSample, Estimator, EstimatorConfig, EstimatorFlags, PlanStiffness,
+};
 use controller::mission::{reference, replan, FULL_DEPTH};
 use controller::model::RobotVector;
 use controller::{Config, Controller};
@@ -23,6 +25,10 @@ use sim_host::scenario::Scenario;
 use sim_host::summary::summarize;
 
 const DT: f64 = 1e-3;
+
+fn reading(depth: f64, rate: f64, force: f64) -> ContactSample<f64> {
+    ContactSample { depth, rate, force }
+}
 
 /// Feeds `steps` of a contact at `speed` into a jack `(ke, be)` read through a sensor with
 /// `bias` and Gaussian-ish `noise`, after a second of free flight.
@@ -43,13 +49,18 @@ fn synthetic(
     };
     for k in 0..5000 {
         let d = -0.25 + speed * k as f64 * DT;
-        est.update(&cfg, 80.0, 0.401, d.min(-0.003), speed, bias + n(), DT);
+        est.update(
+            &cfg,
+            [80.0, 0.401],
+            &reading(d.min(-0.003), speed, bias + n()),
+            DT,
+        );
     }
     let mut out = Vec::new();
     for k in 0..steps {
         let d = speed * k as f64 * DT;
         let f = (ke * d + be * speed).max(0.0);
-        est.update(&cfg, 80.0, 0.401, d, speed, f + bias + n(), DT);
+        est.update(&cfg, [80.0, 0.401], &reading(d, speed, f + bias + n()), DT);
         out.push(est);
     }
     out
@@ -104,11 +115,11 @@ fn without_excitation_the_estimate_holds_and_the_covariance_does_not_wind_up() {
     // Learn a 120 N/m jack, then sit still at a constant depth for 100 s.
     for k in 0..2000 {
         let d = 0.04 * k as f64 * DT;
-        est.update(&cfg, 80.0, 0.401, d, 0.04, 120.0 * d + 0.08, DT);
+        est.update(&cfg, [80.0, 0.401], &reading(d, 0.04, 120.0 * d + 0.08), DT);
     }
     let p_before = est.p;
     for _ in 0..100_000 {
-        est.update(&cfg, 80.0, 0.401, 0.08, 0.0, 9.6, DT);
+        est.update(&cfg, [80.0, 0.401], &reading(0.08, 0.0, 9.6), DT);
     }
     assert!((est.theta[0] - 120.0).abs() < 0.05, "{}", est.theta[0]);
     let p0 = Estimator::new(&cfg, 80.0).p;
@@ -164,7 +175,7 @@ proptest! {
                 Sample::Huge(x) => vec![(0.1, 0.04, x), (x, 0.04, 1.0), (0.1, x, 1.0)],
             };
             for (d, v, f) in inputs {
-                est.update(&cfg, 80.0, 0.401, d, v, f, DT);
+                est.update(&cfg, [80.0, 0.401], &reading(d, v, f), DT);
                 let e = est.estimate(&cfg);
                 prop_assert!(e.stiffness.is_finite() && e.damping.is_finite() && e.bias.is_finite());
                 prop_assert!(e.stiffness >= cfg.stiffness_range[0] && e.stiffness <= cfg.stiffness_range[1]);
@@ -383,8 +394,10 @@ fn scenario_contact_keys_are_validated_by_name() {
 fn claims_without_data_are_not_evaluated_the_funnel_uses_the_true_error_and_insertion_is_two_sided()
 {
     // Stop at 12 s: no step of the force window (the last 10 % of the planned insertion).
-    let mut scenario = Scenario::default();
-    scenario.duration = 12.0;
+    let scenario = Scenario {
+        duration: 12.0,
+        ..Scenario::default()
+    };
     let mut ep = InProcess(Controller::new(scenario.controller).unwrap());
     let mut record = fly(&scenario, &mut ep, |_, _| {}).unwrap();
     let s = summarize(&scenario, "test", &record);

@@ -116,6 +116,17 @@ pub struct ContactEstimate<T> {
     pub bias: T,
 }
 
+/// One measurement of the contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSample<T> {
+    /// Penetration `d = ye - X3` (m).
+    pub depth: T,
+    /// `d'` (m/s).
+    pub rate: T,
+    /// The force sensor's reading (N).
+    pub force: T,
+}
+
 /// Estimator memory.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimator<T> {
@@ -180,20 +191,17 @@ impl<T: Real> Estimator<T> {
         }
     }
 
-    /// One update with the measured penetration `d` (m), its rate `d'` (m/s) and the
-    /// force reading `fm` (N), over `dt`. `prior` is the mission's assumed stiffness;
-    /// `bottom` the depth of the jack's hard bottom, beyond which the spring-damper model
-    /// does not hold and the RLS pauses.
+    /// One update with a measured sample over `dt`. `prior` is the mission's assumed
+    /// stiffness; `bottom` the depth of the jack's hard bottom, beyond which the
+    /// spring-damper model does not hold and the RLS pauses.
     pub fn update(
         &mut self,
         cfg: &EstimatorConfig<T>,
-        prior: T,
-        bottom: T,
-        d: T,
-        d_rate: T,
-        fm: T,
+        [prior, bottom]: [T; 2],
+        sample: &ContactSample<T>,
         dt: T,
     ) {
+        let (d, d_rate, fm) = (sample.depth, sample.rate, sample.force);
         let mut flags = EstimatorFlags::default();
         if !(d.is_finite() && d_rate.is_finite() && fm.is_finite()) {
             flags |= EstimatorFlags::NON_FINITE;
@@ -233,9 +241,11 @@ impl<T: Real> Estimator<T> {
             self.counters = counters;
         }
         let (k, b) = (cfg.stiffness_range, cfg.damping_range);
-        if !(self.theta[0] >= k[0] && self.theta[0] <= k[1])
-            || !(self.theta[1] >= b[0] && self.theta[1] <= b[1])
-        {
+        let inside = self.theta[0] >= k[0]
+            && self.theta[0] <= k[1]
+            && self.theta[1] >= b[0]
+            && self.theta[1] <= b[1];
+        if !inside {
             flags |= EstimatorFlags::OUT_OF_RANGE;
         }
         if flags.contains(EstimatorFlags::CONTACT) && self.std(cfg)[0] > cfg.excited_std {

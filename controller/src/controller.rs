@@ -15,7 +15,7 @@
 use nalgebra::{SVector, Vector4};
 
 use crate::config::{Config, ConfigError, LawKind, MissionMode};
-use crate::contact::{Estimator, EstimatorFlags, PlanStiffness};
+use crate::contact::{ContactSample, Estimator, EstimatorFlags, PlanStiffness};
 use crate::distribution::distribute;
 use crate::faults::{FaultCounters, Faults};
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
@@ -453,11 +453,12 @@ impl<T: Real> Controller<T> {
         let mut estimator = self.st.estimator;
         estimator.update(
             &cfg.contact,
-            cfg.mission.stiffness,
-            cfg.mission.bottom,
-            depth,
-            -task.xd[2],
-            s.fe,
+            [cfg.mission.stiffness, cfg.mission.bottom],
+            &ContactSample {
+                depth,
+                rate: -task.xd[2],
+                force: s.fe,
+            },
             cfg.dt,
         );
         let estimate = estimator.estimate(&cfg.contact);

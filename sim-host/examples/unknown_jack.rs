@@ -62,7 +62,14 @@ fn main() {
                             .claims
                             .iter()
                             .filter(|c| c.pass != Some(true))
-                            .map(|c| c.claim.split_whitespace().next().unwrap_or("").to_string())
+                            .map(|c| {
+                                ["attitude", "plug position", "force", "errors", "plug inserted", "pressing"]
+                                    .iter()
+                                    .zip(["attitude", "position", "force", "funnel", "insertion", "pressing target"])
+                                    .find(|(p, _)| c.claim.starts_with(**p))
+                                    .map_or("?", |(_, n)| n)
+                                    .to_string()
+                            })
                             .collect();
                         format!("fail: {}", failed.join(", "))
                     }
