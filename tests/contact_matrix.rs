@@ -153,3 +153,25 @@ fn pd_gets_the_same_estimator_and_modes() {
         }
     }
 }
+
+#[test]
+fn planned_mode_is_the_paper_as_printed_and_docking_only_removes_the_damping_force() {
+    // The paper's jack (80 N/m, as assumed): `planned` gives the previous figures (0.083 N,
+    // the jack damping at the insertion speed), `docking` (the default) plans `Be^ Xd3'`.
+    let mut planned = Scenario::default();
+    planned.controller.mission.mode = controller::MissionMode::Planned;
+    let (_, _, p) = run(planned, LawKind::Ppc);
+    let (_, _, d) = run(Scenario::default(), LawKind::Ppc);
+    let f30 = p.force_error_above_30n.unwrap();
+    assert!((f30 - 0.083).abs() < 1e-3, "planned force {f30}");
+    assert!(
+        d.force_error.unwrap() < 0.01,
+        "docking force {:?}",
+        d.force_error
+    );
+    for s in [&p, &d] {
+        assert!(s.all_pass(), "{}", s.table());
+        assert!((claim(s, "plug position").achieved - 2.06e-4).abs() < 1e-5);
+        assert!((claim(s, "attitude").achieved - 1.38e-4).abs() < 1e-5);
+    }
+}
