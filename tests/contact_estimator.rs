@@ -443,3 +443,35 @@ fn claims_without_data_are_not_evaluated_the_funnel_uses_the_true_error_and_inse
     record.rows[n].x[2] = scenario.environment.mouth - FULL_DEPTH + 5e-4;
     assert!(summarize(&scenario, "test", &record).inserted);
 }
+
+#[test]
+fn trace_carries_the_contact_truth_the_reading_and_the_estimate() {
+    let scenario = Scenario {
+        duration: 0.05,
+        force_sensor: sim_host::world::force_sensor::ForceSensorConfig {
+            bias: 0.5,
+            noise: 0.0,
+            seed: 1,
+        },
+        ..Scenario::default()
+    };
+    let mut ep = InProcess(Controller::new(scenario.controller).unwrap());
+    let record = fly(&scenario, &mut ep, |_, _| {}).unwrap();
+    let mut buf = Vec::new();
+    sim_host::trace::write_csv(&record.rows, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let last: Vec<&str> = text.lines().last().unwrap().split(',').collect();
+    let col = |name: &str| {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        last[i].parse::<f64>().unwrap()
+    };
+    // Free flight: no true force, the sensor reads its bias, the estimator learns it.
+    assert_eq!(col("Fe"), 0.0);
+    assert_eq!(col("Fe_meas"), 0.5);
+    assert!(col("bias_hat") > 0.0 && col("bias_hat") < 0.5);
+    assert_eq!(col("Ke_hat"), 80.0);
+    assert_eq!(col("Ke_plan"), 80.0);
+    assert!(col("Ke_std") > 50.0, "prior std {}", col("Ke_std"));
+    assert!(col("depth") < 0.0 && col("est_depth") < 0.0);
+}
