@@ -177,7 +177,7 @@ pub mod node_keys {
 /// Bits marking which keys (controller keys, then node keys) were staged since the last
 /// commit: ConfigCommit `count` is the number of distinct keys, so a batch staged twice
 /// (a retransmission after a lost or late ConfigAck) changes nothing.
-const MARK_WORDS: usize = 4;
+const MARK_WORDS: usize = (KEY_COUNT + node_keys::KEYS.len()).div_ceil(32);
 const _: () = assert!(KEY_COUNT + node_keys::KEYS.len() <= 32 * MARK_WORDS);
 
 fn mark_of(key: u16) -> Option<usize> {

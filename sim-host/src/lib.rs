@@ -1,4 +1,5 @@
-//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]), scenarios,
+//! Host simulator for the dual-arm docking mission: the true plant ([`plant`]) and its world
+//! models ([`world`]: the jack contact, the force sensor), scenarios,
 //! the closed loop and its records, and the command-line tools built on them.
 pub mod closed_loop;
 pub mod commands;
@@ -11,3 +12,4 @@ pub mod results;
 pub mod scenario;
 pub mod summary;
 pub mod trace;
+pub mod world;

@@ -10,6 +10,7 @@ use controller::model::{Params, RobotVector, TargetVector};
 use serde::{Deserialize, Serialize};
 
 use crate::plant::{Environment, PlantConfig};
+use crate::world::force_sensor::ForceSensorConfig;
 
 /// Initial state at capture.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,6 +104,9 @@ pub struct Scenario {
     pub controller: Config<f64>,
     /// Sensor noise.
     pub noise: Noise,
+    /// The contact force sensor (bias, seeded noise).
+    #[serde(default)]
+    pub force_sensor: ForceSensorConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -132,6 +136,7 @@ impl Default for Scenario {
             environment: Environment::default(),
             controller,
             noise: Noise::default(),
+            force_sensor: ForceSensorConfig::default(),
         }
     }
 }
@@ -201,22 +206,12 @@ impl Scenario {
                 self.plant.substeps
             ));
         }
-        let env = &self.environment;
-        for (key, v, min_ok) in [
-            ("environment.stiffness", env.stiffness, env.stiffness >= 0.0),
-            ("environment.damping", env.damping, env.damping >= 0.0),
-            ("environment.mouth", env.mouth, true),
-            ("environment.depth", env.depth, env.depth > 0.0),
-        ] {
-            if !v.is_finite() {
-                return bad(format!("`{key}` = {v}: must be finite"));
-            }
-            if !min_ok {
-                return bad(format!(
-                    "`{key}` = {v}: stiffness and damping must be >= 0, depth > 0"
-                ));
-            }
-        }
+        self.environment
+            .validate()
+            .map_err(ScenarioError::Invalid)?;
+        self.force_sensor
+            .validate()
+            .map_err(ScenarioError::Invalid)?;
         self.controller
             .validated()
             .map_err(|e| ScenarioError::Invalid(format!("controller: {e}")))?;
