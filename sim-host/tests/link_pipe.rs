@@ -32,6 +32,9 @@ fn pipe_lockstep_f64_reproduces_the_in_process_mission_bit_for_bit() {
     // A loaded CI machine may stall the host; a watchdog trip would end the mission.
     settings.watchdog_ms = 2000.0;
     settings.dead_ms = 0.0;
+    // Bit-identity is the claim, not timing: a step given up after 50 ms of a descheduled
+    // node (zero torques) would break it on a loaded machine. Retransmission stays at 10 ms.
+    settings.step_timeout = std::time::Duration::from_secs(5);
     let mut pipe = link::open_stream(&opts, settings, faults, &scenario).unwrap();
     let got = fly(&scenario, &mut pipe, |_, _| {}).unwrap();
     println!("{}", pipe.report_text());
@@ -192,6 +195,9 @@ fn frames_delayed_beyond_the_retry_period_still_set_up_and_fly() {
     settings.node = Some(PathBuf::from(env!("CARGO_BIN_EXE_controller-node")));
     settings.watchdog_ms = 2000.0;
     settings.dead_ms = 0.0;
+    // Bit-identity is the claim, not timing: a step given up after 50 ms of a descheduled
+    // node (zero torques) would break it on a loaded machine. Retransmission stays at 10 ms.
+    settings.step_timeout = std::time::Duration::from_secs(5);
     let mut pipe = link::open_stream(&opts, settings, faults, &scenario).unwrap();
     let run = fly(&scenario, &mut pipe, |_, _| {}).unwrap();
     println!("{}", pipe.report_text());
