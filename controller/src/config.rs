@@ -113,6 +113,10 @@ pub struct FunnelConfig<T> {
     /// **Ours**: fraction of the funnel at which the transformation is clamped
     /// (`|nu| <= edge`), so it stays finite.
     pub edge: T,
+    /// **Ours**: fraction of the funnel beyond which the transformation is continued by
+    /// its tangent (bounded gain, docs/CONTROLLER.md "Measurement noise"); `1` = off (the
+    /// paper's unbounded gain up to `edge`).
+    pub gain_edge: T,
     /// **Ours**: policy for an initial error outside the funnel.
     pub initial_policy: InitialFunnelPolicy,
     /// **Ours**: with `Widen`, the initial error is placed at `1 / widen_factor` of the
@@ -167,6 +171,22 @@ pub struct PdConfig<T> {
     pub kp: [T; 4],
     /// Derivative gains.
     pub kd: [T; 4],
+}
+
+/// Measurement filtering ahead of the laws (**ours**, docs/CONTROLLER.md "Measurement noise").
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct FilterConfig<T> {
+    /// Crossover of the complementary filter on the nine measured coordinates `q` (Hz):
+    /// below it the coordinate measurement, above it the integrated rate; `0` = off.
+    pub angle_bandwidth: T,
+    /// Bandwidth of the first-order low-pass on the nine measured rates `q'` (Hz); `0` =
+    /// off (the rates are used as measured).
+    pub rate_bandwidth: T,
 }
 
 /// Limits beyond which a sensor frame is refused as out of range (**ours**).
@@ -225,6 +245,8 @@ pub struct Config<T> {
     pub torque_limit: [T; 7],
     /// Sensor plausibility limits.
     pub input_limits: InputLimits<T>,
+    /// Measurement filtering.
+    pub filter: FilterConfig<T>,
     /// Consecutive refused steps after which the controller latches safe mode.
     pub fault_limit: u32,
 }
@@ -351,6 +373,7 @@ impl<T: Real> Config<T> {
                 kappa_lo: four(1.0),
                 kappa_hi: four(1.0),
                 edge: c(0.999),
+                gain_edge: c(0.9),
                 initial_policy: InitialFunnelPolicy::Widen,
                 widen_factor: c(2.0),
             },
@@ -381,6 +404,10 @@ impl<T: Real> Config<T> {
                 force: c(1e4),
             },
             fault_limit: 50,
+            filter: FilterConfig {
+                angle_bandwidth: T::zero(),
+                rate_bandwidth: T::zero(),
+            },
         }
     }
 
@@ -413,6 +440,10 @@ impl<T: Real> Config<T> {
         positive("funnel.edge", f.edge)?;
         if f.edge >= T::one() {
             return Err(err("funnel.edge", ConfigErrorReason::OutOfRange));
+        }
+        positive("funnel.gain_edge", f.gain_edge)?;
+        if f.gain_edge > T::one() {
+            return Err(err("funnel.gain_edge", ConfigErrorReason::OutOfRange));
         }
         positive("funnel.widen_factor", f.widen_factor)?;
         if f.widen_factor <= T::one() {
@@ -454,6 +485,8 @@ impl<T: Real> Config<T> {
         positive("input_limits.speed", l.speed)?;
         positive("input_limits.rate", l.rate)?;
         positive("input_limits.force", l.force)?;
+        non_negative("filter.angle_bandwidth", self.filter.angle_bandwidth)?;
+        non_negative("filter.rate_bandwidth", self.filter.rate_bandwidth)?;
         if self.fault_limit == 0 {
             return Err(err("fault_limit", ConfigErrorReason::NonPositive));
         }

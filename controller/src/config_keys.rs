@@ -6,7 +6,7 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` measurement filter). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
@@ -221,7 +221,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 117;
+pub const KEY_COUNT: usize = 120;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -286,6 +286,7 @@ key_table! {
     0x0403, "funnel.edge", Num, (funnel.edge);
     0x0404, "funnel.initial_policy", PolicyK, (funnel.initial_policy);
     0x0405, "funnel.widen_factor", Num, (funnel.widen_factor);
+    0x0406, "funnel.gain_edge", Num, (funnel.gain_edge);
     0x0410, "funnel.kappa_lo[0]", Num, (funnel.kappa_lo[0]);
     0x0411, "funnel.kappa_lo[1]", Num, (funnel.kappa_lo[1]);
     0x0412, "funnel.kappa_lo[2]", Num, (funnel.kappa_lo[2]);
@@ -341,6 +342,8 @@ key_table! {
     0x0902, "input_limits.speed", Num, (input_limits.speed);
     0x0903, "input_limits.rate", Num, (input_limits.rate);
     0x0904, "input_limits.force", Num, (input_limits.force);
+    0x0A00, "filter.rate_bandwidth", Num, (filter.rate_bandwidth);
+    0x0A01, "filter.angle_bandwidth", Num, (filter.angle_bandwidth);
 }
 
 /// The `i`-th key of the table.

@@ -17,6 +17,7 @@ use nalgebra::{SVector, Vector4};
 use crate::config::{Config, ConfigError, LawKind};
 use crate::distribution::distribute;
 use crate::faults::{FaultCounters, Faults};
+use crate::filter::{coefficient, CoordinateFilter, RateFilter};
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::impedance::Admittance;
 use crate::law::{pd_force, ppc_error_acceleration};
@@ -187,6 +188,10 @@ struct State<T: Real> {
     latched: Faults,
     telemetry: Telemetry<T>,
     stage: Stage,
+    rate_filter: RateFilter<T>,
+    coordinate_filter: CoordinateFilter<T>,
+    /// Time of the last accepted frame, for the filters' propagation.
+    filtered_t: Option<T>,
 }
 
 impl<T: Real> State<T> {
@@ -205,6 +210,9 @@ impl<T: Real> State<T> {
             latched: Faults::NONE,
             telemetry: Telemetry::zero(),
             stage: Stage::Stabilize,
+            rate_filter: RateFilter::new(),
+            coordinate_filter: CoordinateFilter::new(),
+            filtered_t: None,
         }
     }
 }
@@ -377,6 +385,23 @@ impl<T: Real> Controller<T> {
         self.finish([T::zero(); 7], faults, T::zero(), T::one())
     }
 
+    /// The measurements after the configured filters (docs/CONTROLLER.md "Measurement
+    /// noise"); the frame as measured when both are off.
+    fn filtered(&mut self, s: &Sensors<T>) -> ([T; 9], [T; 9]) {
+        let f = &self.cfg.filter;
+        let dt = self.st.filtered_t.map_or(self.cfg.dt, |t| s.t - t);
+        self.st.filtered_t = Some(s.t);
+        let q = match coefficient(f.angle_bandwidth, self.cfg.dt) {
+            Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, &s.qd),
+            None => s.q,
+        };
+        let qd = match coefficient(f.rate_bandwidth, self.cfg.dt) {
+            Some(a) => self.st.rate_filter.update(a, &s.qd),
+            None => s.qd,
+        };
+        (q, qd)
+    }
+
     /// One control step.
     pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
         let input = self.check(s);
@@ -387,8 +412,8 @@ impl<T: Real> Controller<T> {
         let cfg = self.cfg;
         let reference = reference(&cfg.mission, s.t);
         self.st.stage = reference.stage;
-        let q = RobotVector::from(s.q);
-        let qd = RobotVector::from(s.qd);
+        let (q, qd) = self.filtered(s);
+        let (q, qd) = (RobotVector::from(q), RobotVector::from(qd));
         let model = reduced_model(&cfg.model, &q, &qd)
             .and_then(|r| task_model(&cfg.model, &q, &qd, &r).map(|t| (r, t)));
         let (reduced, task) = match model {
@@ -440,6 +465,7 @@ impl<T: Real> Controller<T> {
                 f.kappa_lo[i],
                 f.kappa_hi[i],
                 f.edge,
+                f.gain_edge,
                 cfg.ppc.slope[i],
                 e[i],
                 e_d[i],

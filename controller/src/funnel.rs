@@ -10,6 +10,12 @@
 //!
 //! At or beyond the edge the transformation is evaluated at `nu` clamped to `edge` times the
 //! bound: finite, and flagged by the caller.
+//!
+//! **Gain hold (ours, docs/CONTROLLER.md "Measurement noise").** Beyond `gain_edge` of the
+//! bound, `e_delta(nu)` is continued by its tangent at `gain_edge` (C1), so the
+//! transformation's gain `d e_delta / d nu` never exceeds its value there and its curvature
+//! (the `xi'` term that squares the rate noise) is zero: a noisy measurement near the edge
+//! cannot command unbounded torques.
 
 use crate::config::FunnelConfig;
 use crate::real::{c, Real};
@@ -61,11 +67,13 @@ pub struct Transformed<T> {
 }
 
 /// Transforms one error component `(e, e')` with bounds `(kappa_lo, kappa_hi)`.
+#[allow(clippy::too_many_arguments)]
 pub fn transform<T: Real>(
     perf: &Performance<T>,
     kappa_lo: T,
     kappa_hi: T,
     edge: T,
+    gain_edge: T,
     slope: T,
     e: T,
     e_d: T,
@@ -84,13 +92,35 @@ pub fn transform<T: Real>(
     } else {
         lo
     };
-    let a = kappa_lo + nu_c;
-    let b = kappa_hi - nu_c;
-    let e_delta = half * (a / b).ln();
-    let xi = half / mu * (T::one() / a + T::one() / b);
     let r = e_d - e * perf.mu_d / mu;
-    let nu_d = r / mu;
-    let xi_d = -perf.mu_d / mu * xi + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d;
+    let (glo, ghi) = (-kappa_lo * gain_edge, kappa_hi * gain_edge);
+    // NaN compares false: it takes the clamped branch below.
+    let held = gain_edge < edge && (nu > ghi || nu < glo);
+    let (e_delta, xi, xi_d) = if held {
+        // Tangent continuation from nu_g: e_delta = psi(nu_g) + psi'(nu_g) (nu - nu_g),
+        // xi = psi'(nu_g) / mu, and xi' = -(mu'/mu) xi (psi'' = 0 here).
+        let nu_g = if nu > ghi { ghi } else { glo };
+        let a = kappa_lo + nu_g;
+        let b = kappa_hi - nu_g;
+        let gain = half * (T::one() / a + T::one() / b);
+        let xi = gain / mu;
+        (
+            half * (a / b).ln() + gain * (nu - nu_g),
+            xi,
+            -perf.mu_d / mu * xi,
+        )
+    } else {
+        let a = kappa_lo + nu_c;
+        let b = kappa_hi - nu_c;
+        let xi = half / mu * (T::one() / a + T::one() / b);
+        let nu_d = r / mu;
+        (
+            half * (a / b).ln(),
+            xi,
+            -perf.mu_d / mu * xi
+                + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d,
+        )
+    };
     let e_delta_d = xi * r;
     Transformed {
         nu,

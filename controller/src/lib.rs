@@ -17,6 +17,7 @@ pub mod config_keys;
 pub mod controller;
 pub mod distribution;
 pub mod faults;
+pub mod filter;
 pub mod funnel;
 pub mod impedance;
 pub mod law;

@@ -5,13 +5,12 @@ use std::time::Instant;
 
 use controller::model::task_vector;
 use controller::{Output, Sensors};
-use rand::rngs::StdRng;
-use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
-
 use crate::plant::{CaptureReport, Plant, PlantError};
-use crate::scenario::{Noise, Scenario};
+use crate::scenario::Scenario;
 use crate::trace::TraceRow;
+use crate::world::actuators::Actuators;
+use crate::world::sensors::SensorModel;
+use crate::world::timing::Timing;
 
 /// Something that turns a sensor frame into an actuator output: the controller in this
 /// process, or a controller at the other end of a link.
@@ -126,43 +125,6 @@ pub struct RunRecord {
     pub enabled_at: Option<f64>,
 }
 
-/// Seeded sensor noise.
-struct SensorNoise {
-    rng: StdRng,
-    cfg: Noise,
-}
-
-impl SensorNoise {
-    fn new(cfg: Noise) -> Self {
-        Self {
-            rng: StdRng::seed_from_u64(cfg.seed),
-            cfg,
-        }
-    }
-    fn sample(&mut self, sigma: f64) -> f64 {
-        if sigma > 0.0 {
-            Normal::new(0.0, sigma)
-                .map(|n| n.sample(&mut self.rng))
-                .unwrap_or(0.0)
-        } else {
-            0.0
-        }
-    }
-    fn apply(&mut self, s: &mut Sensors<f64>) {
-        let c = self.cfg;
-        for i in 0..9 {
-            let (p, v) = if i < 2 {
-                (c.position, c.speed)
-            } else {
-                (c.angle, c.rate)
-            };
-            s.q[i] += self.sample(p);
-            s.qd[i] += self.sample(v);
-        }
-        s.fe += self.sample(c.force);
-    }
-}
-
 /// Flies a scenario against an endpoint. `on_step` is called after every step (progress).
 pub fn fly(
     scenario: &Scenario,
@@ -179,7 +141,9 @@ pub fn fly(
     .map_err(RunError::Plant)?;
     let dt = config.dt;
     let steps = (scenario.duration / dt).round() as u64;
-    let mut noise = SensorNoise::new(scenario.noise);
+    let mut sensor_model = SensorModel::new(scenario.noise, scenario.sensors, dt);
+    let mut timing = Timing::new(scenario.timing, scenario.noise.seed);
+    let mut actuators = Actuators::new(scenario.actuators);
     let mut rows = Vec::with_capacity(steps as usize + 1);
     let mut enabled_at = None;
     let start = Instant::now();
@@ -187,17 +151,20 @@ pub fn fly(
         let t = k as f64 * dt;
         let (q, qd) = (plant.q(), plant.qd());
         let contact = plant.contact(plant.z(), plant.zd());
-        let mut sensors = Sensors {
-            t,
-            q: q.into(),
-            qd: qd.into(),
-            fe: contact.force,
-        };
-        noise.apply(&mut sensors);
+        let sensors: Sensors<f64> = sensor_model.measure(t, q.into(), qd.into(), contact.force);
         let out = endpoint.exchange(k, &sensors).map_err(RunError::Endpoint)?;
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
         }
+        let act = timing.actuate(out.torques);
+        // The torques that act over the coming step (the trace's tau columns): the
+        // actuators' output once the command has arrived.
+        let first = if act.split > 0.0 {
+            Some(actuators.deliver(&act.before, act.split))
+        } else {
+            None
+        };
+        let applied = actuators.deliver(&act.after, dt - act.split);
         let mut row = TraceRow::new(
             t,
             &plant,
@@ -205,6 +172,7 @@ pub fn fly(
             contact.force,
             &out,
         );
+        row.tau = applied;
         // The plan is the host's to know: over a link the controller's telemetry is
         // decimated and held, and would lag the ramp.
         let plan = controller::mission::reference(&scenario.controller.mission, t);
@@ -212,7 +180,15 @@ pub fn fly(
         row.fd = plan.force;
         rows.push(row);
         if k < steps {
-            plant.step(&out.torques).map_err(RunError::Plant)?;
+            match first {
+                Some(before) => {
+                    plant.advance(&before, act.split).map_err(RunError::Plant)?;
+                    plant
+                        .advance(&applied, dt - act.split)
+                        .map_err(RunError::Plant)?;
+                }
+                None => plant.step(&applied).map_err(RunError::Plant)?,
+            }
         }
         on_step(k, steps);
     }

@@ -8,3 +8,4 @@ pub mod plots;
 pub mod scenario;
 pub mod summary;
 pub mod trace;
+pub mod world;

@@ -17,6 +17,8 @@ use controller::model::{Params, RobotVector, TargetVector};
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::world::actuators::JointFriction;
+
 /// 12x12 matrix over `z = [q, qt]`.
 pub type ChainMatrix = SMatrix<f64, 12, 12>;
 
@@ -56,6 +58,8 @@ pub struct PlantConfig {
     pub dt: f64,
     /// RK4 substeps per control step.
     pub substeps: u32,
+    /// Joint friction (`crate::world::actuators`).
+    pub friction: JointFriction,
 }
 
 impl Default for PlantConfig {
@@ -65,6 +69,7 @@ impl Default for PlantConfig {
             environment: Environment::default(),
             dt: 1e-3,
             substeps: 1,
+            friction: JointFriction::default(),
         }
     }
 }
@@ -361,6 +366,11 @@ impl Plant {
         for (i, t) in tau.iter().enumerate() {
             force[2 + i] += t;
         }
+        if self.config.friction.any() {
+            for j in 0..6 {
+                force[3 + j] += self.config.friction.torque(j, zd[3 + j]);
+            }
+        }
         let mut kkt = SMatrix::<f64, 18, 18>::zeros();
         kkt.fixed_view_mut::<12, 12>(0, 0).copy_from(&m);
         kkt.fixed_view_mut::<12, 6>(0, 12)
@@ -401,11 +411,17 @@ impl Plant {
 
     /// Advances one control step with the torques held.
     pub fn step(&mut self, tau: &[f64; 7]) -> Result<(), PlantError> {
+        self.advance(tau, self.config.dt)
+    }
+
+    /// Advances `duration` (a control step or part of one) with the torques held, in
+    /// `substeps` RK4 steps.
+    pub fn advance(&mut self, tau: &[f64; 7], duration: f64) -> Result<(), PlantError> {
         if !tau.iter().all(|t| t.is_finite()) {
             return Err(PlantError::NonFinite);
         }
         let n = self.config.substeps.max(1);
-        let h = self.config.dt / f64::from(n);
+        let h = duration / f64::from(n);
         for _ in 0..n {
             let (z0, v0) = (self.z, self.zd);
             let k1 = self.acceleration(&z0, &v0, tau)?;

@@ -10,6 +10,9 @@ use controller::model::{Params, RobotVector, TargetVector};
 use serde::{Deserialize, Serialize};
 
 use crate::plant::{Environment, PlantConfig};
+use crate::world::actuators::ActuatorConfig;
+use crate::world::sensors::SensorConfig;
+use crate::world::timing::TimingConfig;
 
 /// Initial state at capture.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,8 +104,17 @@ pub struct Scenario {
     pub environment: Environment,
     /// The controller's configuration, including its nominal model.
     pub controller: Config<f64>,
-    /// Sensor noise.
+    /// Group white noise on the sensor frame (and the seed of every random stream).
     pub noise: Noise,
+    /// Sensor models: bias, drift, per-channel noise, star tracker, encoders, rate source.
+    #[serde(default)]
+    pub sensors: SensorConfig,
+    /// Measurement-to-actuation delay and jitter.
+    #[serde(default)]
+    pub timing: TimingConfig,
+    /// Actuator lag, limits, friction, the carrier's wheel.
+    #[serde(default)]
+    pub actuators: ActuatorConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -125,6 +137,9 @@ impl Default for Scenario {
             environment: Environment::default(),
             controller,
             noise: Noise::default(),
+            sensors: SensorConfig::default(),
+            timing: TimingConfig::default(),
+            actuators: ActuatorConfig::default(),
         }
     }
 }
@@ -211,6 +226,11 @@ impl Scenario {
         {
             return bad("`noise`: standard deviations must be finite and >= 0".into());
         }
+        self.sensors.validate().map_err(ScenarioError::Invalid)?;
+        self.timing
+            .validate(self.controller.dt)
+            .map_err(ScenarioError::Invalid)?;
+        self.actuators.validate().map_err(ScenarioError::Invalid)?;
         Ok(())
     }
 
@@ -221,6 +241,7 @@ impl Scenario {
             environment: self.environment,
             dt: self.controller.dt,
             substeps: self.plant.substeps,
+            friction: self.actuators.friction,
         }
     }
 }

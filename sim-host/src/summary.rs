@@ -70,10 +70,19 @@ pub struct Summary {
     pub force_error_above_30n: Option<f64>,
     /// Samples with `Fd >= 30 N`.
     pub force_samples_above_30n: usize,
-    /// Steps after enable with some `|e_i| >= kappa mu` (e = X - Xc).
+    /// Steps after enable with some true error `|X_i - Xc_i| >= kappa mu` (X from the
+    /// plant's state): what the robot did.
     pub funnel_violations: usize,
-    /// Largest `|e_i| / mu` after enable.
+    /// Largest controller-measured `|e_i| / mu` after enable.
     pub funnel_peak_ratio: f64,
+    /// Largest true `|X_i - Xc_i| / mu` after enable.
+    pub funnel_peak_ratio_true: f64,
+    /// Steps after enable on which the controller's measured error was outside the
+    /// funnel (what it saw).
+    pub funnel_violations_measured: usize,
+    /// Of those, steps on which the true error was inside: violations caused by
+    /// measurement noise, not by the robot.
+    pub funnel_violations_noise: usize,
     /// Peak `|tau_i|` (N m), `[tau0..tau6]`.
     pub peak_torques: [f64; 7],
     /// Peak `|tau_i|` after the first second of each stage transient... over stage 3 only (N m).
@@ -176,20 +185,31 @@ pub fn summarize(
     let above: Vec<&TraceRow> = rows.iter().filter(|r| r.fd >= 30.0).collect();
     let force_error = above.iter().map(|r| (r.fe - r.fd).abs()).reduce(f64::max);
     let mut violations = 0;
+    let mut measured_violations = 0;
+    let mut noise_violations = 0;
     let mut peak_ratio: f64 = 0.0;
+    let mut peak_ratio_true: f64 = 0.0;
+    let ratio = |e: f64, i: usize, mu: f64| {
+        let bound = if e >= 0.0 {
+            f.kappa_hi[i]
+        } else {
+            f.kappa_lo[i]
+        };
+        e.abs() / (bound * mu)
+    };
     for r in rows.iter().filter(|r| r.enabled()) {
-        let mut violated = false;
+        let (mut seen, mut real) = (false, false);
         for i in 0..4 {
-            let bound = if r.e[i] >= 0.0 {
-                f.kappa_hi[i]
-            } else {
-                f.kappa_lo[i]
-            };
-            let ratio = r.e[i].abs() / (bound * r.mu);
-            peak_ratio = peak_ratio.max(ratio);
-            violated |= ratio >= 1.0;
+            let measured = ratio(r.e[i], i, r.mu);
+            let truth = ratio(r.x[i] - r.xc[i], i, r.mu);
+            peak_ratio = peak_ratio.max(measured);
+            peak_ratio_true = peak_ratio_true.max(truth);
+            seen |= measured >= 1.0;
+            real |= truth >= 1.0;
         }
-        violations += usize::from(violated);
+        violations += usize::from(real);
+        measured_violations += usize::from(seen);
+        noise_violations += usize::from(seen && !real);
     }
     let mut peak = [0.0f64; 7];
     let mut peak3 = [0.0f64; 7];
@@ -263,6 +283,9 @@ pub fn summarize(
         force_samples_above_30n: above.len(),
         funnel_violations: violations,
         funnel_peak_ratio: peak_ratio,
+        funnel_peak_ratio_true: peak_ratio_true,
+        funnel_violations_measured: measured_violations,
+        funnel_violations_noise: noise_violations,
         peak_torques: peak,
         peak_torques_stage3: peak3,
         insertion_depth: depth,
@@ -324,8 +347,12 @@ impl Summary {
                 .join(", ")
         );
         s += &format!(
-            "funnel peak |e|/mu {:.3}, fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
-            self.funnel_peak_ratio, self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
+            "funnel: true peak |X-Xc|/mu {:.3}, {} steps out; measured peak |e|/mu {:.3}, {} steps out, {} of them caused by measurement noise\n",
+            self.funnel_peak_ratio_true, self.funnel_violations, self.funnel_peak_ratio, self.funnel_violations_measured, self.funnel_violations_noise
+        );
+        s += &format!(
+            "fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
+            self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
         );
         s
     }

@@ -1,0 +1,409 @@
+//! The campaign file (TOML): a base scenario, the laws to fly, and the dispersions of any
+//! scenario key, each drawn per run from the run's own seed.
+
+use std::path::{Path, PathBuf};
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::Scenario;
+
+/// A distribution of one key.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Distribution1 {
+    /// `mean + sigma w`, `w` standard normal; `mean` defaults to the base value.
+    /// Truncated to `[min, max]` by rejection when given.
+    Normal {
+        /// Scenario key, e.g. `plant.params.target_mass` or `sensors.noise[3]`; `[*]`
+        /// addresses every element of an array with one draw.
+        key: String,
+        /// Mean (default: the base scenario's value).
+        mean: Option<f64>,
+        /// Standard deviation.
+        sigma: f64,
+        /// Lower truncation.
+        min: Option<f64>,
+        /// Upper truncation.
+        max: Option<f64>,
+    },
+    /// Uniform on `[min, max)`.
+    Uniform {
+        /// Scenario key.
+        key: String,
+        /// Lower end.
+        min: f64,
+        /// Upper end.
+        max: f64,
+    },
+    /// `exp(U[ln min, ln max))`: uniform in decades (noise levels, bandwidths).
+    LogUniform {
+        /// Scenario key.
+        key: String,
+        /// Lower end (> 0).
+        min: f64,
+        /// Upper end.
+        max: f64,
+    },
+    /// One of `values`, with `weights` (default equal).
+    Discrete {
+        /// Scenario key.
+        key: String,
+        /// The values.
+        values: Vec<f64>,
+        /// Relative weights (same length as `values`).
+        weights: Option<Vec<f64>>,
+    },
+}
+
+/// Largest number of rejections of a truncated normal before the campaign refuses it.
+const MAX_REJECTIONS: u32 = 10_000;
+
+impl Distribution1 {
+    /// The scenario key.
+    pub fn key(&self) -> &str {
+        match self {
+            Self::Normal { key, .. }
+            | Self::Uniform { key, .. }
+            | Self::LogUniform { key, .. }
+            | Self::Discrete { key, .. } => key,
+        }
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let key = self.key();
+        let bad = |m: &str| Err(format!("dispersion `{key}`: {m}"));
+        match self {
+            Self::Normal {
+                mean,
+                sigma,
+                min,
+                max,
+                ..
+            } => {
+                if !(sigma.is_finite() && *sigma >= 0.0) || mean.is_some_and(|m| !m.is_finite()) {
+                    return bad("sigma must be finite and >= 0, mean finite");
+                }
+                if let (Some(a), Some(b)) = (min, max) {
+                    if !(a < b) {
+                        return bad("min must be < max");
+                    }
+                }
+            }
+            Self::Uniform { min, max, .. } => {
+                if !(min.is_finite() && max.is_finite() && min < max) {
+                    return bad("min < max, both finite");
+                }
+            }
+            Self::LogUniform { min, max, .. } => {
+                if !(min.is_finite() && max.is_finite() && *min > 0.0 && min < max) {
+                    return bad("0 < min < max, both finite");
+                }
+            }
+            Self::Discrete {
+                values, weights, ..
+            } => {
+                if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+                    return bad("values must be a non-empty list of finite numbers");
+                }
+                if let Some(w) = weights {
+                    if w.len() != values.len()
+                        || w.iter().any(|x| !(x.is_finite() && *x >= 0.0))
+                        || !(w.iter().sum::<f64>() > 0.0)
+                    {
+                        return bad("weights: one per value, >= 0, not all zero");
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One draw; `base` is the key's value in the base scenario.
+    pub fn draw(&self, rng: &mut StdRng, base: f64) -> Result<f64, String> {
+        Ok(match self {
+            Self::Normal {
+                mean,
+                sigma,
+                min,
+                max,
+                ..
+            } => {
+                let m = mean.unwrap_or(base);
+                let lo = min.unwrap_or(f64::NEG_INFINITY);
+                let hi = max.unwrap_or(f64::INFINITY);
+                let mut n = 0;
+                loop {
+                    let w: f64 = StandardNormal.sample(rng);
+                    let v = m + sigma * w;
+                    if v >= lo && v <= hi {
+                        break v;
+                    }
+                    n += 1;
+                    if n > MAX_REJECTIONS {
+                        return Err(format!(
+                            "dispersion `{}`: truncation [{lo}, {hi}] holds almost no mass",
+                            self.key()
+                        ));
+                    }
+                }
+            }
+            Self::Uniform { min, max, .. } => rng.random_range(*min..*max),
+            Self::LogUniform { min, max, .. } => rng.random_range(min.ln()..max.ln()).exp(),
+            Self::Discrete {
+                values, weights, ..
+            } => {
+                let total: f64 = weights
+                    .as_ref()
+                    .map_or(values.len() as f64, |w| w.iter().sum());
+                let mut u = rng.random_range(0.0..total);
+                let mut pick = values[values.len() - 1];
+                for (i, v) in values.iter().enumerate() {
+                    let w = weights.as_ref().map_or(1.0, |w| w[i]);
+                    if u < w {
+                        pick = *v;
+                        break;
+                    }
+                    u -= w;
+                }
+                pick
+            }
+        })
+    }
+}
+
+/// The campaign file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignConfig {
+    /// Name, for reports.
+    pub name: String,
+    /// Number of runs.
+    pub runs: u64,
+    /// Campaign seed: run `i` draws from `run_seed(seed, i)`.
+    pub seed: u64,
+    /// Laws to fly on every dispersed scenario: `ppc`, `pd`.
+    #[serde(default = "default_laws")]
+    pub controllers: Vec<String>,
+    /// Base scenario file, relative to the campaign file; the built-in default when absent.
+    pub base: Option<PathBuf>,
+    /// Override of the simulated time (s).
+    pub duration: Option<f64>,
+    /// One-sided confidence of the bounds on the pass rates (e.g. 0.9).
+    #[serde(default = "default_confidence")]
+    pub confidence: f64,
+    /// How many of the worst runs to replay for the overlaid trajectories.
+    #[serde(default = "default_worst")]
+    pub worst: usize,
+    /// The dispersions.
+    #[serde(default)]
+    pub dispersion: Vec<Distribution1>,
+}
+
+fn default_laws() -> Vec<String> {
+    vec!["ppc".into()]
+}
+fn default_confidence() -> f64 {
+    0.9
+}
+fn default_worst() -> usize {
+    5
+}
+
+/// The seed of run `i` (SplitMix64 of the campaign seed and the index): the same run has
+/// the same seed however the campaign is sliced.
+pub fn run_seed(seed: u64, i: u64) -> u64 {
+    let mut z = seed.wrapping_add(i.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A loaded, checked campaign.
+#[derive(Clone, Debug)]
+pub struct Campaign {
+    /// The file's contents.
+    pub config: CampaignConfig,
+    /// The base scenario.
+    pub base: Scenario,
+    /// The campaign file's text (copied into every output, so merge can check shards).
+    pub text: String,
+}
+
+/// A dotted key with optional indices: `a.b[2].c`, `a.b[*]`.
+fn parse_key(key: &str) -> Result<Vec<(String, Option<Option<usize>>)>, String> {
+    key.split('.')
+        .map(|part| match part.split_once('[') {
+            None => Ok((part.to_owned(), None)),
+            Some((name, rest)) => {
+                let idx = rest
+                    .strip_suffix(']')
+                    .ok_or_else(|| format!("scenario key `{key}`: `]` missing"))?;
+                let idx = if idx == "*" {
+                    None
+                } else {
+                    Some(
+                        idx.parse::<usize>()
+                            .map_err(|_| format!("scenario key `{key}`: bad index `{idx}`"))?,
+                    )
+                };
+                Ok((name.to_owned(), Some(idx)))
+            }
+        })
+        .collect()
+}
+
+fn slots<'a>(
+    v: &'a mut toml::Value,
+    path: &[(String, Option<Option<usize>>)],
+    key: &str,
+) -> Result<Vec<&'a mut toml::Value>, String> {
+    let Some(((name, idx), rest)) = path.split_first() else {
+        return Ok(vec![v]);
+    };
+    let missing = || format!("scenario key `{key}`: no `{name}` in the scenario");
+    let child = v
+        .as_table_mut()
+        .and_then(|t| t.get_mut(name))
+        .ok_or_else(missing)?;
+    match idx {
+        None => slots(child, rest, key),
+        Some(i) => {
+            let arr = child
+                .as_array_mut()
+                .ok_or_else(|| format!("scenario key `{key}`: `{name}` is not an array"))?;
+            let n = arr.len();
+            match i {
+                Some(i) => {
+                    let el = arr.get_mut(*i).ok_or_else(|| {
+                        format!("scenario key `{key}`: index {i} beyond {n} elements")
+                    })?;
+                    slots(el, rest, key)
+                }
+                None => {
+                    let mut out = Vec::new();
+                    for el in arr.iter_mut() {
+                        out.extend(slots(el, rest, key)?);
+                    }
+                    Ok(out)
+                }
+            }
+        }
+    }
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// The value of `key` in `tree` (the first element for `[*]`).
+pub fn get(tree: &mut toml::Value, key: &str) -> Result<f64, String> {
+    let path = parse_key(key)?;
+    let s = slots(tree, &path, key)?;
+    s.first()
+        .and_then(|v| number(v))
+        .ok_or_else(|| format!("scenario key `{key}` is not a number"))
+}
+
+/// Sets `key` in `tree` (integers stay integers: rounded).
+pub fn set(tree: &mut toml::Value, key: &str, value: f64) -> Result<(), String> {
+    let path = parse_key(key)?;
+    for slot in slots(tree, &path, key)? {
+        *slot = match slot {
+            toml::Value::Integer(_) => {
+                let r = value.round();
+                if !(r >= 0.0 && r <= i64::MAX as f64) {
+                    return Err(format!(
+                        "scenario key `{key}`: {value} is not a valid count"
+                    ));
+                }
+                toml::Value::Integer(r as i64)
+            }
+            toml::Value::Float(_) => toml::Value::Float(value),
+            _ => return Err(format!("scenario key `{key}` is not a number")),
+        };
+    }
+    Ok(())
+}
+
+/// The tree of a scenario.
+pub fn tree(s: &Scenario) -> Result<toml::Value, String> {
+    toml::Value::try_from(s).map_err(|e| format!("scenario: {e}"))
+}
+
+impl Campaign {
+    /// Reads a campaign file.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_text(&text, dir)
+    }
+
+    /// Parses and checks a campaign file (`dir`: where a relative `base` is found).
+    pub fn from_text(text: &str, dir: &Path) -> Result<Self, String> {
+        let config: CampaignConfig =
+            toml::from_str(text).map_err(|e| format!("campaign: {e}"))?;
+        let mut base = match &config.base {
+            Some(p) => Scenario::load(&dir.join(p)).map_err(|e| e.to_string())?,
+            None => Scenario::default(),
+        };
+        if let Some(d) = config.duration {
+            base.duration = d;
+        }
+        base.validate().map_err(|e| e.to_string())?;
+        if config.runs == 0 {
+            return Err("campaign: `runs` must be >= 1".into());
+        }
+        if !(config.confidence > 0.0 && config.confidence < 1.0) {
+            return Err("campaign: `confidence` must be in (0, 1)".into());
+        }
+        if config.controllers.is_empty() {
+            return Err("campaign: `controllers` must name at least one law".into());
+        }
+        for c in &config.controllers {
+            super::law(c)?;
+        }
+        let mut t = tree(&base)?;
+        for d in &config.dispersion {
+            d.check()?;
+            get(&mut t, d.key())?;
+        }
+        let campaign = Self {
+            config,
+            base,
+            text: text.to_owned(),
+        };
+        // One draw to check that the dispersed scenarios are valid at all.
+        campaign.scenario(0)?;
+        Ok(campaign)
+    }
+
+    /// Run `i`: its seed, its dispersed values (in dispersion order) and its scenario.
+    /// The scenario's noise seed is the run's seed.
+    pub fn scenario(&self, i: u64) -> Result<(u64, Vec<f64>, Scenario), String> {
+        let seed = run_seed(self.config.seed, i);
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut t = tree(&self.base)?;
+        let mut values = Vec::with_capacity(self.config.dispersion.len());
+        for d in &self.config.dispersion {
+            let base = get(&mut t, d.key())?;
+            let v = d.draw(&mut rng, base)?;
+            set(&mut t, d.key(), v)?;
+            values.push(get(&mut t, d.key())?);
+        }
+        let mut s: Scenario = t
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("run {i}: {e}"))?;
+        s.noise.seed = seed;
+        s.name = format!("{} run {i}", self.config.name);
+        s.validate().map_err(|e| format!("run {i}: {e}"))?;
+        Ok((seed, values, s))
+    }
+}

@@ -1,0 +1,280 @@
+//! What the actuators deliver: per actuator a first-order lag, a torque-rate limit and a
+//! torque limit (applied in the plant's world, whatever the controller clips itself),
+//! joint friction, and the carrier's attitude actuator as its own entry.
+//!
+//! **Motor (joints 1-6)**: `tau' = wc (u - tau)`, `wc = 2 pi bandwidth`, integrated exactly
+//! over each interval `h` the command `u` is held (`tau += (1 - exp(-wc h)) (u - tau)`),
+//! then the change limited to `rate_limit h` and the value to `+-torque_limit`; the
+//! updated value acts over the interval. Bandwidth 0: no lag.
+//!
+//! **Carrier attitude actuator**: a reaction-wheel assembly about the carrier's axis. It
+//! has the motor's lag and limits and, in addition, finite momentum storage: the wheel
+//! absorbs `-integral tau0 dt`, and when its momentum reaches `momentum_limit` it cannot
+//! deliver torque that would push it further (wheel saturation; desaturation by thrusters
+//! is not modelled). Its torque acts on the carrier body only (the plant's `tau0`); the
+//! wheel's own spin momentum is not part of the plant's invariants.
+//!
+//! **Joint friction** (in the plant's dynamics, at every evaluation):
+//! `tau_f = -viscous q' - coulomb tanh(q' / coulomb_velocity)` on the joint's relative
+//! coordinate: viscous plus a Coulomb term regularized over `coulomb_velocity` (so the
+//! integrator sees a smooth force; stiction is not modelled).
+
+use serde::{Deserialize, Serialize};
+
+/// One motor's lag and limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Motor {
+    /// Torque bandwidth (Hz); 0: ideal (no lag).
+    pub bandwidth: f64,
+    /// Torque limit (N m); `inf`: none.
+    pub torque_limit: f64,
+    /// Torque-rate limit (N m/s); `inf`: none.
+    pub rate_limit: f64,
+}
+
+impl Default for Motor {
+    fn default() -> Self {
+        Self {
+            bandwidth: 0.0,
+            torque_limit: f64::INFINITY,
+            rate_limit: f64::INFINITY,
+        }
+    }
+}
+
+/// The carrier's reaction-wheel assembly.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Wheel {
+    /// Lag and limits of the wheel torque.
+    pub motor: Motor,
+    /// Momentum the wheel can store (N m s); `inf`: none.
+    pub momentum_limit: f64,
+}
+
+impl Default for Wheel {
+    fn default() -> Self {
+        Self {
+            motor: Motor::default(),
+            momentum_limit: f64::INFINITY,
+        }
+    }
+}
+
+/// Friction of one joint.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Friction {
+    /// Viscous coefficient (N m s/rad).
+    pub viscous: f64,
+    /// Coulomb torque (N m).
+    pub coulomb: f64,
+}
+
+/// Joint friction of the six joints (part of the plant's dynamics).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointFriction {
+    /// Per joint `th1..th6`.
+    pub joints: [Friction; 6],
+    /// Regularization speed of the Coulomb term (rad/s).
+    pub coulomb_velocity: f64,
+}
+
+impl Default for JointFriction {
+    fn default() -> Self {
+        Self {
+            joints: [Friction::default(); 6],
+            coulomb_velocity: 1e-3,
+        }
+    }
+}
+
+impl JointFriction {
+    /// Whether any joint has friction.
+    pub fn any(&self) -> bool {
+        self.joints
+            .iter()
+            .any(|f| f.viscous != 0.0 || f.coulomb != 0.0)
+    }
+
+    /// Friction torque on joint `j` at relative rate `w` (rad/s).
+    pub fn torque(&self, j: usize, w: f64) -> f64 {
+        let f = &self.joints[j];
+        -f.viscous * w - f.coulomb * (w / self.coulomb_velocity).tanh()
+    }
+}
+
+/// The `[actuators]` section.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorConfig {
+    /// The carrier's attitude actuator (`tau0`).
+    pub carrier: Wheel,
+    /// Joint motors `tau1..tau6`.
+    pub joints: [Motor; 6],
+    /// Joint friction.
+    pub friction: JointFriction,
+}
+
+impl ActuatorConfig {
+    /// Checks every value; the error names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        use super::{limit, non_negative};
+        let motor = |name: String, m: &Motor| -> Result<(), String> {
+            non_negative(&format!("{name}.bandwidth"), m.bandwidth)?;
+            limit(&format!("{name}.torque_limit"), m.torque_limit)?;
+            limit(&format!("{name}.rate_limit"), m.rate_limit)
+        };
+        motor("actuators.carrier.motor".into(), &self.carrier.motor)?;
+        limit(
+            "actuators.carrier.momentum_limit",
+            self.carrier.momentum_limit,
+        )?;
+        for (j, m) in self.joints.iter().enumerate() {
+            motor(format!("actuators.joints[{j}]"), m)?;
+        }
+        for (j, f) in self.friction.joints.iter().enumerate() {
+            non_negative(&format!("actuators.friction.joints[{j}].viscous"), f.viscous)?;
+            non_negative(&format!("actuators.friction.joints[{j}].coulomb"), f.coulomb)?;
+        }
+        let v = self.friction.coulomb_velocity;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!(
+                "`actuators.friction.coulomb_velocity` must be finite and > 0 (is {v})"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One motor's state.
+fn motor_step(m: &Motor, tau: f64, u: f64, h: f64) -> f64 {
+    let mut next = if m.bandwidth > 0.0 {
+        tau + (1.0 - (-std::f64::consts::TAU * m.bandwidth * h).exp()) * (u - tau)
+    } else {
+        u
+    };
+    if m.rate_limit.is_finite() {
+        let d = m.rate_limit * h;
+        next = next.clamp(tau - d, tau + d);
+    }
+    if m.torque_limit.is_finite() {
+        next = next.clamp(-m.torque_limit, m.torque_limit);
+    }
+    next
+}
+
+/// The actuators' state over a run.
+#[derive(Clone, Copy, Debug)]
+pub struct Actuators {
+    cfg: ActuatorConfig,
+    tau: [f64; 7],
+    wheel_momentum: f64,
+}
+
+impl Actuators {
+    /// At rest.
+    pub fn new(cfg: ActuatorConfig) -> Self {
+        Self {
+            cfg,
+            tau: [0.0; 7],
+            wheel_momentum: 0.0,
+        }
+    }
+
+    /// The torques delivered over an interval `h` during which `command` is held.
+    pub fn deliver(&mut self, command: &[f64; 7], h: f64) -> [f64; 7] {
+        let w = &self.cfg.carrier;
+        let mut t0 = motor_step(&w.motor, self.tau[0], command[0], h);
+        if w.momentum_limit.is_finite() {
+            // The wheel stores -tau0; refuse what would take it past its limit.
+            let after = self.wheel_momentum - t0 * h;
+            if after.abs() > w.momentum_limit {
+                let room = (w.momentum_limit - self.wheel_momentum.abs()).max(0.0);
+                t0 = if after.abs() > self.wheel_momentum.abs() {
+                    t0.signum() * (room / h).min(t0.abs())
+                } else {
+                    t0
+                };
+            }
+            self.wheel_momentum -= t0 * h;
+        }
+        self.tau[0] = t0;
+        for j in 0..6 {
+            self.tau[1 + j] = motor_step(&self.cfg.joints[j], self.tau[1 + j], command[1 + j], h);
+        }
+        self.tau
+    }
+
+    /// Momentum stored in the carrier's wheel (N m s).
+    pub fn wheel_momentum(&self) -> f64 {
+        self.wheel_momentum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn ideal_actuators_deliver_the_command_bit_for_bit() {
+        let mut a = Actuators::new(ActuatorConfig::default());
+        let cmd = [1.5, -2.25, 3.0e3, -1e-9, 0.0, 7.0, -0.1];
+        assert_eq!(a.deliver(&cmd, 1e-3), cmd);
+    }
+
+    #[test]
+    fn the_lag_has_its_time_constant_and_the_limits_hold() {
+        let mut cfg = ActuatorConfig::default();
+        cfg.joints[0].bandwidth = 20.0;
+        cfg.joints[1].rate_limit = 100.0;
+        cfg.joints[2].torque_limit = 5.0;
+        let mut a = Actuators::new(cfg);
+        let tau_c = 1.0 / (std::f64::consts::TAU * 20.0);
+        let h = 1e-4;
+        let n = (tau_c / h).round() as usize;
+        let mut out = [0.0; 7];
+        for _ in 0..n {
+            out = a.deliver(&[0.0, 1.0, 10.0, 10.0, 0.0, 0.0, 0.0], h);
+        }
+        let t = n as f64 * h;
+        assert!((out[1] - (1.0 - (-t / tau_c).exp())).abs() < 1e-12);
+        assert!((out[1] - (1.0 - (-1.0f64).exp())).abs() < 0.01);
+        // Rate limit 100 N m/s: after t the torque is 100 t.
+        assert!((out[2] - 100.0 * t).abs() < 1e-9, "{}", out[2]);
+        assert_eq!(out[3], 5.0);
+    }
+
+    #[test]
+    fn a_full_wheel_cannot_push_further() {
+        let mut cfg = ActuatorConfig::default();
+        cfg.carrier.momentum_limit = 1.0;
+        let mut a = Actuators::new(cfg);
+        let mut total = 0.0;
+        for _ in 0..3000 {
+            total += a.deliver(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-3)[0] * 1e-3;
+        }
+        assert!((total - 1.0).abs() < 1e-9, "delivered {total} N m s");
+        assert!((a.wheel_momentum() + 1.0).abs() < 1e-9);
+        // The other way it still works.
+        assert_eq!(a.deliver(&[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-3)[0], -1.0);
+    }
+
+    #[test]
+    fn friction_is_viscous_plus_regularized_coulomb() {
+        let mut f = JointFriction::default();
+        f.joints[2] = Friction {
+            viscous: 3.0,
+            coulomb: 2.0,
+        };
+        assert_eq!(f.torque(2, 0.0), 0.0);
+        assert!((f.torque(2, 0.5) - (-1.5 - 2.0)).abs() < 1e-12);
+        assert!((f.torque(2, -0.5) - (1.5 + 2.0)).abs() < 1e-12);
+        assert!(f.torque(2, 1e-4).abs() < 2.0 * 0.1 + 3e-4);
+        assert!(f.any());
+        assert!(!JointFriction::default().any());
+    }
+}

@@ -1,0 +1,24 @@
+//! Models of the world around the controller, one per module: what the sensors report
+//! ([`sensors`]), when commands reach the actuators ([`timing`]), and what the actuators
+//! deliver to the plant ([`actuators`]). The true dynamics are `crate::plant`.
+pub mod actuators;
+pub mod sensors;
+pub mod timing;
+
+/// `Err("`key` must be ...")` unless `v` is finite and >= 0.
+pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("`{key}` must be finite and >= 0 (is {v})"))
+    }
+}
+
+/// `Err` unless `v` is > 0 (`+inf` allowed: "no limit").
+pub(crate) fn limit(key: &str, v: f64) -> Result<(), String> {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("`{key}` must be > 0 or inf (is {v})"))
+    }
+}
