@@ -163,6 +163,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Monte Carlo campaign over dispersed scenarios (docs/CAMPAIGN.md); `merge`, `replay`.
+    Campaign(sim_host::campaign::cli::CampaignArgs),
     /// Free (zero-torque) closed-chain motion after the capture, with energy, momentum and
     /// lock residuals over time.
     Drift {
@@ -288,6 +290,11 @@ fn run(cli: Cli) -> Result<(), String> {
                 );
             } else {
                 print!("{}", model::render_text(&report));
+            }
+        }
+        Command::Campaign(args) => {
+            if !sim_host::campaign::cli::main(args)? {
+                return Err("campaign replay differs from its recorded row".into());
             }
         }
         Command::Drift {

@@ -88,7 +88,7 @@ impl fmt::Display for PlotError {
 }
 impl std::error::Error for PlotError {}
 
-fn draw_err<E: fmt::Display>(e: E) -> PlotError {
+pub(crate) fn draw_err<E: fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
 }
 
@@ -127,7 +127,7 @@ pub fn write_figures(
 }
 
 /// Registers DejaVu Sans (regular and bold) once per process.
-fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -552,11 +552,11 @@ fn tick(v: f64) -> String {
     }
 }
 
-fn font(size: u32) -> FontDesc<'static> {
+pub(crate) fn font(size: u32) -> FontDesc<'static> {
     (FONT, size).into_font()
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Draws one panel into `area`.
 fn draw_panel(area: &Area, p: &Panel) -> Result<(), PlotError> {
@@ -683,7 +683,7 @@ where
 }
 
 /// Draws a figure with a title band into an RGB buffer and writes it as PNG.
-fn render(
+pub(crate) fn render(
     path: &Path,
     title: &str,
     body: impl FnOnce(&Area) -> Result<(), PlotError>,

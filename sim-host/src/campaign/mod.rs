@@ -1,0 +1,434 @@
+//! `sim-host campaign`: Monte Carlo over dispersed scenarios (docs/CAMPAIGN.md).
+//!
+//! Run `i` of a campaign is a function of the campaign file and `i` alone (its seed is
+//! `config::run_seed(seed, i)`), so runs can be flown in any order, on any number of
+//! threads (rayon) or machines (`--shard K/N`, Slurm job arrays), and the per-run rows
+//! (`runs.csv`) of the slices merge into the same summary as the unsharded campaign,
+//! byte for byte. `campaign replay` flies one run again and checks it against its row.
+
+pub mod cli;
+pub mod config;
+pub mod figures;
+pub mod record;
+pub mod stats;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use controller::{Controller, LawKind};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::closed_loop::{fly, InProcess, RunRecord};
+use crate::scenario::Scenario;
+use crate::summary::summarize as mission_summary;
+use config::Campaign;
+use record::RunRow;
+use stats::CampaignSummary;
+
+/// A law by its campaign name.
+pub fn law(name: &str) -> Result<LawKind, String> {
+    match name {
+        "ppc" => Ok(LawKind::Ppc),
+        "pd" => Ok(LawKind::Pd),
+        other => Err(format!(
+            "campaign: unknown controller `{other}` (ppc or pd)"
+        )),
+    }
+}
+
+/// The `K`-th (0-based) of `N` disjoint slices: runs `i` with `i mod N = K`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Shard {
+    /// Slice index, `0..n`.
+    pub k: u64,
+    /// Number of slices.
+    pub n: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard `{s}`: expected K/N"))?;
+        let k: u64 = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard `{s}`: K is not an integer"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard `{s}`: N is not an integer"))?;
+        Shard::new(k, n)
+    }
+}
+
+impl Shard {
+    /// Checked: `0 <= k < n`.
+    pub fn new(k: u64, n: u64) -> Result<Self, String> {
+        if n == 0 || k >= n {
+            return Err(format!("shard {k}/{n}: need 0 <= K < N"));
+        }
+        Ok(Self { k, n })
+    }
+
+    /// From Slurm's job-array variables (`SLURM_ARRAY_TASK_ID` relative to
+    /// `SLURM_ARRAY_TASK_MIN`, `SLURM_ARRAY_TASK_COUNT`), when both are set.
+    pub fn from_slurm(env: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, String> {
+        let (Some(id), Some(count)) = (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT"))
+        else {
+            return Ok(None);
+        };
+        let num = |name: &str, v: &str| {
+            v.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{name}=`{v}` is not an integer"))
+        };
+        let min = match env("SLURM_ARRAY_TASK_MIN") {
+            Some(m) => num("SLURM_ARRAY_TASK_MIN", &m)?,
+            None => 0,
+        };
+        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
+        let count = num("SLURM_ARRAY_TASK_COUNT", &count)?;
+        let k = id
+            .checked_sub(min)
+            .ok_or_else(|| "SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN".to_owned())?;
+        Shard::new(k, count).map(Some)
+    }
+
+    /// Whether run `i` is in this slice.
+    pub fn has(&self, i: u64) -> bool {
+        i % self.n == self.k
+    }
+}
+
+/// How to fly a campaign.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Worker threads (default: all cores).
+    pub jobs: Option<usize>,
+    /// Only this slice.
+    pub shard: Option<Shard>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// Timing of a campaign (`campaign.json`; not part of the summary).
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    /// Runs flown (runs x laws).
+    pub flights: u64,
+    /// Worker threads.
+    pub jobs: usize,
+    /// Wall time (s).
+    pub wall_time: f64,
+    /// Simulated time / wall time, summed over the flights (all threads).
+    pub real_time_factor: f64,
+    /// The slice, if any.
+    pub shard: Option<Shard>,
+}
+
+/// Flies run `i` with every law of the campaign.
+pub fn fly_run(c: &Campaign, i: u64) -> Result<Vec<(RunRow, Option<RunRecord>)>, String> {
+    let (seed, values, scenario) = c.scenario(i)?;
+    let mut out = Vec::new();
+    for name in &c.config.controllers {
+        let (row, record) = fly_law(&scenario, name, i, seed, &values)?;
+        out.push((row, record));
+    }
+    Ok(out)
+}
+
+fn fly_law(
+    scenario: &Scenario,
+    name: &str,
+    i: u64,
+    seed: u64,
+    values: &[f64],
+) -> Result<(RunRow, Option<RunRecord>), String> {
+    let mut s = scenario.clone();
+    s.controller.law = law(name)?;
+    let mut ep = InProcess(Controller::new(s.controller).map_err(|e| format!("run {i}: {e}"))?);
+    Ok(match fly(&s, &mut ep, |_, _| {}) {
+        Ok(record) => {
+            let summary = mission_summary(&s, name, &record);
+            (
+                RunRow::finished(i, seed, name, values.to_vec(), &summary),
+                Some(record),
+            )
+        }
+        Err(e) => (
+            RunRow::aborted(i, seed, name, values.to_vec(), e.to_string()),
+            None,
+        ),
+    })
+}
+
+fn keys(c: &Campaign) -> Vec<String> {
+    c.config
+        .dispersion
+        .iter()
+        .map(|d| d.key().to_owned())
+        .collect()
+}
+
+fn sort(c: &Campaign, rows: &mut [RunRow]) {
+    let order = |name: &str| c.config.controllers.iter().position(|l| l == name);
+    rows.sort_by(|a, b| {
+        order(&a.controller)
+            .cmp(&order(&b.controller))
+            .then(a.run.cmp(&b.run))
+    });
+}
+
+/// The summary of a complete set of rows.
+pub fn summary_of(c: &Campaign, rows: &[RunRow]) -> CampaignSummary {
+    stats::summarize(
+        &c.config.name,
+        c.config.runs,
+        c.config.confidence,
+        &keys(c),
+        &c.config.controllers,
+        rows,
+        c.config.worst,
+    )
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes the files every campaign output holds: the effective campaign file (its base
+/// scenario beside it), and the rows.
+fn write_rows(c: &Campaign, dir: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut cfg = c.config.clone();
+    cfg.base = Some(PathBuf::from("base.toml"));
+    cfg.duration = None;
+    let text = toml::to_string_pretty(&cfg).map_err(|e| e.to_string())?;
+    write_text(&dir.join("campaign.toml"), &text)?;
+    write_text(&dir.join("base.toml"), &c.base.to_toml())?;
+    let runs = dir.join("runs.csv");
+    let f = std::fs::File::create(&runs).map_err(|e| format!("{}: {e}", runs.display()))?;
+    record::write(&keys(c), rows, std::io::BufWriter::new(f))?;
+    Ok(vec![dir.join("campaign.toml"), runs])
+}
+
+fn write_summary(c: &Campaign, dir: &Path, rows: &[RunRow]) -> Result<CampaignSummary, String> {
+    let s = summary_of(c, rows);
+    let json = serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?;
+    write_text(&dir.join("summary.json"), &(json + "\n"))?;
+    Ok(s)
+}
+
+/// Figures of a complete campaign; the worst runs are replayed for their trajectories
+/// when `replay` is set.
+fn write_figures(
+    c: &Campaign,
+    dir: &Path,
+    rows: &[RunRow],
+    s: &CampaignSummary,
+    replay: bool,
+) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    for ls in &s.laws {
+        let mine: Vec<RunRow> = rows
+            .iter()
+            .filter(|r| r.controller == ls.controller)
+            .cloned()
+            .collect();
+        let worst: Vec<u64> = ls.worst.iter().map(|w| w.run).collect();
+        let traces: Vec<(u64, Vec<crate::trace::TraceRow>)> = if replay {
+            worst
+                .par_iter()
+                .filter_map(|&i| {
+                    let (seed, values, scenario) = c.scenario(i).ok()?;
+                    let (_, rec) = fly_law(&scenario, &ls.controller, i, seed, &values).ok()?;
+                    rec.map(|r| (i, r.rows))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        files.extend(
+            figures::write(dir, &ls.controller, &keys(c), &mine, &worst, &traces)
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    Ok(files)
+}
+
+/// What a campaign produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The rows flown (this slice's, when sharded).
+    pub rows: Vec<RunRow>,
+    /// The summary (complete campaigns only).
+    pub summary: Option<CampaignSummary>,
+    /// Timing.
+    pub timing: Timing,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Flies a campaign (or one slice) and writes its outputs into `opts.out`.
+pub fn run(c: &Campaign, opts: &Options) -> Result<Outcome, String> {
+    let indices: Vec<u64> = (0..c.config.runs)
+        .filter(|i| opts.shard.is_none_or(|s| s.has(*i)))
+        .collect();
+    let jobs = opts
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let bar = indicatif::ProgressBar::new(indices.len() as u64);
+    if opts.quiet {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "campaign [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let sim = AtomicU64::new(0);
+    let start = Instant::now();
+    let flown: Result<Vec<Vec<RunRow>>, String> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let out = fly_run(c, i)?;
+                let ms: u64 = out
+                    .iter()
+                    .filter_map(|(_, r)| r.as_ref())
+                    .map(|r| r.rows.len() as u64)
+                    .sum();
+                sim.fetch_add(ms, Ordering::Relaxed);
+                bar.inc(1);
+                Ok(out.into_iter().map(|(row, _)| row).collect())
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let mut rows: Vec<RunRow> = flown?.into_iter().flatten().collect();
+    sort(c, &mut rows);
+    let mut files = write_rows(c, &opts.out, &rows)?;
+    let sim_time = sim.load(Ordering::Relaxed) as f64 * c.base.controller.dt;
+    let timing = Timing {
+        flights: rows.len() as u64,
+        jobs,
+        wall_time: wall,
+        real_time_factor: if wall > 0.0 { sim_time / wall } else { 0.0 },
+        shard: opts.shard,
+    };
+    write_text(
+        &opts.out.join("campaign.json"),
+        &(serde_json::to_string_pretty(&timing).map_err(|e| e.to_string())? + "\n"),
+    )?;
+    let summary = if opts.shard.is_none() {
+        let s = write_summary(c, &opts.out, &rows)?;
+        files.push(opts.out.join("summary.json"));
+        files.extend(pool.install(|| write_figures(c, &opts.out, &rows, &s, true))?);
+        Some(s)
+    } else {
+        None
+    };
+    Ok(Outcome {
+        rows,
+        summary,
+        timing,
+        files,
+    })
+}
+
+/// Joins the outputs of shards (`campaign.toml` and `runs.csv` in each folder) into
+/// `out`: the same `runs.csv` and `summary.json` as the unsharded campaign.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Campaign, CampaignSummary), String> {
+    let first = dirs.first().ok_or("campaign merge: give at least one folder")?;
+    let text = |d: &Path, f: &str| {
+        std::fs::read_to_string(d.join(f)).map_err(|e| format!("{}: {e}", d.join(f).display()))
+    };
+    let c = Campaign::load(&first.join("campaign.toml"))?;
+    let (cfg0, base0) = (text(first, "campaign.toml")?, text(first, "base.toml")?);
+    let keys = keys(&c);
+    let mut rows = Vec::new();
+    for d in dirs {
+        if text(d, "campaign.toml")? != cfg0 || text(d, "base.toml")? != base0 {
+            return Err(format!(
+                "campaign merge: {} is from another campaign than {}",
+                d.display(),
+                first.display()
+            ));
+        }
+        let f = std::fs::File::open(d.join("runs.csv"))
+            .map_err(|e| format!("{}: {e}", d.join("runs.csv").display()))?;
+        rows.extend(record::read(&keys, std::io::BufReader::new(f))?);
+    }
+    sort(&c, &mut rows);
+    // Each run of each law exactly once.
+    for law in &c.config.controllers {
+        let runs: Vec<u64> = rows
+            .iter()
+            .filter(|r| &r.controller == law)
+            .map(|r| r.run)
+            .collect();
+        if runs != (0..c.config.runs).collect::<Vec<_>>() {
+            let missing: Vec<u64> = (0..c.config.runs).filter(|i| !runs.contains(i)).collect();
+            return Err(format!(
+                "campaign merge: {law}: {} rows for {} runs (missing {:?}{})",
+                runs.len(),
+                c.config.runs,
+                &missing[..missing.len().min(10)],
+                if runs.len() + missing.len() > c.config.runs as usize {
+                    ", some twice"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    write_rows(&c, out, &rows)?;
+    let s = write_summary(&c, out, &rows)?;
+    write_figures(&c, out, &rows, &s, false)?;
+    Ok((c, s))
+}
+
+/// Flies run `i` with `law` again; writes its trace, summary and figures to `out`, and
+/// returns its row.
+pub fn replay(c: &Campaign, i: u64, name: &str, out: &Path) -> Result<RunRow, String> {
+    if i >= c.config.runs {
+        return Err(format!("replay: run {i} is beyond the campaign's {} runs", c.config.runs));
+    }
+    let (seed, values, scenario) = c.scenario(i)?;
+    let (row, record) = fly_law(&scenario, name, i, seed, &values)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut flown = scenario.clone();
+    flown.controller.law = law(name)?;
+    write_text(&out.join("scenario.toml"), &flown.to_toml())?;
+    if let Some(record) = record {
+        let summary = mission_summary(&flown, name, &record);
+        let finished = crate::commands::run::Finished {
+            scenario: flown,
+            record,
+            summary,
+        };
+        crate::commands::run::write_run(out, &finished)?;
+        crate::commands::run::write_figures(out, std::slice::from_ref(&finished))?;
+    }
+    Ok(row)
+}
+
+/// The row of run `i` with `law` in a `runs.csv`.
+pub fn find_row(c: &Campaign, runs_csv: &Path, i: u64, name: &str) -> Result<RunRow, String> {
+    let f = std::fs::File::open(runs_csv).map_err(|e| format!("{}: {e}", runs_csv.display()))?;
+    record::read(&keys(c), std::io::BufReader::new(f))?
+        .into_iter()
+        .find(|r| r.run == i && r.controller == name)
+        .ok_or_else(|| format!("{}: no row for run {i} ({name})", runs_csv.display()))
+}
