@@ -1,0 +1,192 @@
+//! The Monte Carlo campaign (sim-host/src/campaign): dispersions against their
+//! definitions, scenario keys, slices, and the merge of four shards against the unsharded
+//! campaign byte for byte; a replay against its row.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use sim_host::campaign::config::{get, set, tree, Campaign, Distribution1};
+use sim_host::campaign::{merge, replay, run, Options, Shard};
+use sim_host::scenario::Scenario;
+
+fn stats(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt())
+}
+
+fn draws(d: &Distribution1, base: f64, n: usize) -> Vec<f64> {
+    let mut rng = StdRng::seed_from_u64(9);
+    (0..n).map(|_| d.draw(&mut rng, base).unwrap()).collect()
+}
+
+#[test]
+fn dispersions_draw_from_their_distributions() {
+    let n = 40_000;
+    let key = String::from("k");
+    // Normal around the base value.
+    let v = draws(
+        &Distribution1::Normal { key: key.clone(), mean: None, sigma: 2.0, min: None, max: None },
+        10.0,
+        n,
+    );
+    let (m, s) = stats(&v);
+    assert!((m - 10.0).abs() < 4.0 * 2.0 / (n as f64).sqrt() && (s / 2.0 - 1.0).abs() < 0.02);
+    // Truncated: inside, and the mean of a normal truncated at [mu, inf) is mu + sigma sqrt(2/pi).
+    let v = draws(
+        &Distribution1::Normal { key: key.clone(), mean: Some(0.0), sigma: 1.0, min: Some(0.0), max: Some(f64::INFINITY) },
+        5.0,
+        n,
+    );
+    assert!(v.iter().all(|x| *x >= 0.0));
+    let (m, _) = stats(&v);
+    assert!((m - (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.02, "{m}");
+    // Uniform.
+    let v = draws(&Distribution1::Uniform { key: key.clone(), min: -1.0, max: 3.0 }, 0.0, n);
+    let (m, s) = stats(&v);
+    assert!(v.iter().all(|x| (-1.0..3.0).contains(x)));
+    assert!((m - 1.0).abs() < 0.03 && (s - 4.0 / 12f64.sqrt()).abs() < 0.02);
+    // Log-uniform: uniform in the logarithm.
+    let v = draws(&Distribution1::LogUniform { key: key.clone(), min: 1e-5, max: 1e-3 }, 0.0, n);
+    let logs: Vec<f64> = v.iter().map(|x| x.log10()).collect();
+    let (m, s) = stats(&logs);
+    assert!((m + 4.0).abs() < 0.02 && (s - 2.0 / 12f64.sqrt()).abs() < 0.02);
+    // Discrete with weights.
+    let v = draws(
+        &Distribution1::Discrete { key, values: vec![1.0, 2.0, 5.0], weights: Some(vec![1.0, 0.0, 3.0]) },
+        0.0,
+        n,
+    );
+    let fives = v.iter().filter(|x| **x == 5.0).count() as f64 / n as f64;
+    assert!(v.iter().all(|x| *x == 1.0 || *x == 5.0));
+    assert!((fives - 0.75).abs() < 0.01, "{fives}");
+}
+
+#[test]
+fn scenario_keys_are_addressed_by_path_and_refused_by_name() {
+    let mut t = tree(&Scenario::default()).unwrap();
+    assert_eq!(get(&mut t, "plant.params.target_mass").unwrap(), 75.0);
+    set(&mut t, "actuators.joints[*].bandwidth", 30.0).unwrap();
+    set(&mut t, "timing.delay_steps", 3.4).unwrap();
+    set(&mut t, "sensors.bias[4]", 1e-4).unwrap();
+    let s: Scenario = t.clone().try_into().unwrap();
+    assert!(s.actuators.joints.iter().all(|m| m.bandwidth == 30.0));
+    assert_eq!(s.timing.delay_steps, 3);
+    assert_eq!(s.sensors.bias[4], 1e-4);
+    for bad in ["plant.params.nope", "sensors.bias[9]", "name", "timing[0]"] {
+        let e = get(&mut t, bad).unwrap_err();
+        assert!(e.contains(bad), "{e}");
+    }
+    let e = Campaign::from_text(
+        "name = \"x\"\nruns = 2\nseed = 1\n[[dispersion]]\nkind = \"uniform\"\nkey = \"plant.params.target_mas\"\nmin = 1.0\nmax = 2.0\n",
+        Path::new("."),
+    )
+    .unwrap_err();
+    assert!(e.contains("plant.params.target_mas"), "{e}");
+}
+
+#[test]
+fn shards_partition_the_runs_and_slurm_variables_select_one() {
+    let n = 4;
+    for i in 0..100u64 {
+        let owners: Vec<u64> = (0..n).filter(|k| Shard::new(*k, n).unwrap().has(i)).collect();
+        assert_eq!(owners.len(), 1);
+    }
+    let env = |id: &'static str, count: &'static str, min: Option<&'static str>| {
+        move |k: &str| match k {
+            "SLURM_ARRAY_TASK_ID" => Some(id.to_owned()),
+            "SLURM_ARRAY_TASK_COUNT" => Some(count.to_owned()),
+            "SLURM_ARRAY_TASK_MIN" => min.map(str::to_owned),
+            _ => None,
+        }
+    };
+    assert_eq!(Shard::from_slurm(env("2", "4", None)).unwrap(), Some(Shard { k: 2, n: 4 }));
+    assert_eq!(Shard::from_slurm(env("5", "4", Some("3"))).unwrap(), Some(Shard { k: 2, n: 4 }));
+    assert!(Shard::from_slurm(env("4", "4", None)).is_err());
+    assert!(Shard::from_slurm(env("x", "4", None)).is_err());
+    assert_eq!(Shard::from_slurm(|_| None).unwrap(), None);
+    assert!("3/2".parse::<Shard>().is_err() && "1/0".parse::<Shard>().is_err());
+}
+
+const SMALL: &str = r#"
+name = "small"
+runs = 8
+seed = 11
+controllers = ["ppc", "pd"]
+duration = 2.5
+worst = 2
+
+[[dispersion]]
+kind = "normal"
+key = "plant.params.target_mass"
+sigma = 5.0
+min = 60.0
+max = 90.0
+
+[[dispersion]]
+kind = "log-uniform"
+key = "noise.angle"
+min = 1e-6
+max = 1e-3
+
+[[dispersion]]
+kind = "discrete"
+key = "timing.delay_steps"
+values = [0, 2, 4]
+"#;
+
+#[test]
+fn four_shards_merge_into_the_unsharded_campaign_byte_for_byte_and_a_replay_matches_its_row() {
+    let c = Campaign::from_text(SMALL, Path::new(".")).unwrap();
+    let root = std::env::temp_dir().join(format!("campaign-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let opts = |out: &str, shard| Options {
+        jobs: Some(2),
+        shard,
+        out: root.join(out),
+        quiet: true,
+    };
+    let whole = run(&c, &opts("whole", None)).unwrap();
+    assert_eq!(whole.rows.len(), 16);
+    let mut dirs = Vec::new();
+    for k in 0..4 {
+        let o = opts(&format!("shard{k}"), Some(Shard::new(k, 4).unwrap()));
+        let part = run(&c, &o).unwrap();
+        assert_eq!(part.rows.len(), 4);
+        assert!(part.summary.is_none());
+        dirs.push(o.out);
+    }
+    // Shards in any order.
+    dirs.reverse();
+    let (_, merged) = merge(&dirs, &root.join("merged")).unwrap();
+    assert_eq!(Some(&merged), whole.summary.as_ref());
+    for f in ["summary.json", "runs.csv", "campaign.toml", "base.toml"] {
+        let a = std::fs::read(root.join("whole").join(f)).unwrap();
+        let b = std::fs::read(root.join("merged").join(f)).unwrap();
+        assert!(a == b, "{f} differs");
+    }
+    // A missing shard is refused, naming what is missing.
+    let e = merge(&dirs[..3], &root.join("bad")).unwrap_err();
+    assert!(e.contains("missing"), "{e}");
+    // Replay the worst PPC run from the written campaign file: its row, bit for bit.
+    let written = Campaign::load(&root.join("whole").join("campaign.toml")).unwrap();
+    let worst = &whole.summary.as_ref().unwrap().laws[0].worst[0];
+    let row = replay(&written, worst.run, "ppc", &root.join("replay")).unwrap();
+    let recorded = whole
+        .rows
+        .iter()
+        .find(|r| r.run == worst.run && r.controller == "ppc")
+        .unwrap();
+    assert_eq!(row.seed, recorded.seed);
+    assert_eq!(row.values, recorded.values);
+    for (a, b) in row.figures.iter().zip(&recorded.figures) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    assert!(root.join("replay").join("trace.csv").exists());
+    for f in ["ppc_claims.png", "ppc_worst_vs_parameters.png", "ppc_worst_trajectories.png", "pd_claims.png"] {
+        assert!(root.join("whole").join(f).exists(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
