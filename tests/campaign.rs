@@ -14,7 +14,10 @@ use sim_host::scenario::Scenario;
 fn stats(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt())
+    (
+        m,
+        (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt(),
+    )
 }
 
 fn draws(d: &Distribution1, base: f64, n: usize) -> Vec<f64> {
@@ -28,7 +31,13 @@ fn dispersions_draw_from_their_distributions() {
     let key = String::from("k");
     // Normal around the base value.
     let v = draws(
-        &Distribution1::Normal { key: key.clone(), mean: None, sigma: 2.0, min: None, max: None },
+        &Distribution1::Normal {
+            key: key.clone(),
+            mean: None,
+            sigma: 2.0,
+            min: None,
+            max: None,
+        },
         10.0,
         n,
     );
@@ -36,26 +45,55 @@ fn dispersions_draw_from_their_distributions() {
     assert!((m - 10.0).abs() < 4.0 * 2.0 / (n as f64).sqrt() && (s / 2.0 - 1.0).abs() < 0.02);
     // Truncated: inside, and the mean of a normal truncated at [mu, inf) is mu + sigma sqrt(2/pi).
     let v = draws(
-        &Distribution1::Normal { key: key.clone(), mean: Some(0.0), sigma: 1.0, min: Some(0.0), max: Some(f64::INFINITY) },
+        &Distribution1::Normal {
+            key: key.clone(),
+            mean: Some(0.0),
+            sigma: 1.0,
+            min: Some(0.0),
+            max: Some(f64::INFINITY),
+        },
         5.0,
         n,
     );
     assert!(v.iter().all(|x| *x >= 0.0));
     let (m, _) = stats(&v);
-    assert!((m - (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.02, "{m}");
+    assert!(
+        (m - (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.02,
+        "{m}"
+    );
     // Uniform.
-    let v = draws(&Distribution1::Uniform { key: key.clone(), min: -1.0, max: 3.0 }, 0.0, n);
+    let v = draws(
+        &Distribution1::Uniform {
+            key: key.clone(),
+            min: -1.0,
+            max: 3.0,
+        },
+        0.0,
+        n,
+    );
     let (m, s) = stats(&v);
     assert!(v.iter().all(|x| (-1.0..3.0).contains(x)));
     assert!((m - 1.0).abs() < 0.03 && (s - 4.0 / 12f64.sqrt()).abs() < 0.02);
     // Log-uniform: uniform in the logarithm.
-    let v = draws(&Distribution1::LogUniform { key: key.clone(), min: 1e-5, max: 1e-3 }, 0.0, n);
+    let v = draws(
+        &Distribution1::LogUniform {
+            key: key.clone(),
+            min: 1e-5,
+            max: 1e-3,
+        },
+        0.0,
+        n,
+    );
     let logs: Vec<f64> = v.iter().map(|x| x.log10()).collect();
     let (m, s) = stats(&logs);
     assert!((m + 4.0).abs() < 0.02 && (s - 2.0 / 12f64.sqrt()).abs() < 0.02);
     // Discrete with weights.
     let v = draws(
-        &Distribution1::Discrete { key, values: vec![1.0, 2.0, 5.0], weights: Some(vec![1.0, 0.0, 3.0]) },
+        &Distribution1::Discrete {
+            key,
+            values: vec![1.0, 2.0, 5.0],
+            weights: Some(vec![1.0, 0.0, 3.0]),
+        },
         0.0,
         n,
     );
@@ -91,7 +129,9 @@ fn scenario_keys_are_addressed_by_path_and_refused_by_name() {
 fn shards_partition_the_runs_and_slurm_variables_select_one() {
     let n = 4;
     for i in 0..100u64 {
-        let owners: Vec<u64> = (0..n).filter(|k| Shard::new(*k, n).unwrap().has(i)).collect();
+        let owners: Vec<u64> = (0..n)
+            .filter(|k| Shard::new(*k, n).unwrap().has(i))
+            .collect();
         assert_eq!(owners.len(), 1);
     }
     let env = |id: &'static str, count: &'static str, min: Option<&'static str>| {
@@ -102,8 +142,14 @@ fn shards_partition_the_runs_and_slurm_variables_select_one() {
             _ => None,
         }
     };
-    assert_eq!(Shard::from_slurm(env("2", "4", None)).unwrap(), Some(Shard { k: 2, n: 4 }));
-    assert_eq!(Shard::from_slurm(env("5", "4", Some("3"))).unwrap(), Some(Shard { k: 2, n: 4 }));
+    assert_eq!(
+        Shard::from_slurm(env("2", "4", None)).unwrap(),
+        Some(Shard { k: 2, n: 4 })
+    );
+    assert_eq!(
+        Shard::from_slurm(env("5", "4", Some("3"))).unwrap(),
+        Some(Shard { k: 2, n: 4 })
+    );
     assert!(Shard::from_slurm(env("4", "4", None)).is_err());
     assert!(Shard::from_slurm(env("x", "4", None)).is_err());
     assert_eq!(Shard::from_slurm(|_| None).unwrap(), None);
@@ -185,7 +231,12 @@ fn four_shards_merge_into_the_unsharded_campaign_byte_for_byte_and_a_replay_matc
         assert_eq!(a.to_bits(), b.to_bits());
     }
     assert!(root.join("replay").join("trace.csv").exists());
-    for f in ["ppc_claims.png", "ppc_worst_vs_parameters.png", "ppc_worst_trajectories.png", "pd_claims.png"] {
+    for f in [
+        "ppc_claims.png",
+        "ppc_worst_vs_parameters.png",
+        "ppc_worst_trajectories.png",
+        "pd_claims.png",
+    ] {
         assert!(root.join("whole").join(f).exists(), "{f}");
     }
     let _ = std::fs::remove_dir_all(&root);

@@ -96,7 +96,12 @@ fn zero_valued_world_models_give_todays_traces_bit_for_bit() {
         force: 0.01,
     };
     let text = s.to_toml();
-    for section in ["[sensors]", "[timing]", "[actuators.carrier.motor]", "[actuators.friction]"] {
+    for section in [
+        "[sensors]",
+        "[timing]",
+        "[actuators.carrier.motor]",
+        "[actuators.friction]",
+    ] {
         assert!(text.contains(section), "{section} missing from\n{text}");
     }
     let parsed = Scenario::from_toml(&text).unwrap();
@@ -236,7 +241,12 @@ fn the_star_tracker_samples_at_its_rate_and_holds() {
     let mut values = Vec::new();
     for k in 0..1000 {
         let t = k as f64 * 1e-3;
-        let s = m.measure(t, [0.0, 0.0, 0.1 * t, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0; 9], 0.0);
+        let s = m.measure(
+            t,
+            [0.0, 0.0, 0.1 * t, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0; 9],
+            0.0,
+        );
         values.push(s.q[2]);
     }
     // 10 Hz: the reading changes every 100 steps.
@@ -291,9 +301,14 @@ fn joint_friction_acts_as_its_definition_and_dissipates_its_power() {
     qd[4] = 0.05;
     qd[7] = -0.03;
     let capture = |cfg| {
-        Plant::capture(cfg, &paper_capture_configuration(), &qd, &default_target_velocity())
-            .unwrap()
-            .0
+        Plant::capture(
+            cfg,
+            &paper_capture_configuration(),
+            &qd,
+            &default_target_velocity(),
+        )
+        .unwrap()
+        .0
     };
     let mut plant = capture(with);
     let bare = capture(PlantConfig::default());
@@ -331,16 +346,34 @@ fn joint_friction_acts_as_its_definition_and_dissipates_its_power() {
 fn bad_world_values_are_refused_naming_the_key() {
     type Case = (fn(&mut Scenario), &'static str);
     let cases: [Case; 10] = [
-        (|s| s.sensors.encoder_bits[2] = 99, "sensors.encoder_bits[2]"),
+        (
+            |s| s.sensors.encoder_bits[2] = 99,
+            "sensors.encoder_bits[2]",
+        ),
         (|s| s.sensors.noise[3] = -1.0, "sensors.noise[3]"),
-        (|s| s.sensors.rate_drift[8] = f64::NAN, "sensors.rate_drift[8]"),
+        (
+            |s| s.sensors.rate_drift[8] = f64::NAN,
+            "sensors.rate_drift[8]",
+        ),
         (|s| s.sensors.bias[0] = f64::INFINITY, "sensors.bias[0]"),
-        (|s| s.sensors.star_tracker.rate = -2.0, "sensors.star_tracker.rate"),
+        (
+            |s| s.sensors.star_tracker.rate = -2.0,
+            "sensors.star_tracker.rate",
+        ),
         (|s| s.timing.delay_steps = 5000, "timing.delay_steps"),
         (|s| s.timing.jitter = 2e-3, "timing.jitter"),
-        (|s| s.actuators.carrier.motor.bandwidth = -1.0, "actuators.carrier.motor.bandwidth"),
-        (|s| s.actuators.joints[4].torque_limit = 0.0, "actuators.joints[4].torque_limit"),
-        (|s| s.actuators.friction.coulomb_velocity = 0.0, "actuators.friction.coulomb_velocity"),
+        (
+            |s| s.actuators.carrier.motor.bandwidth = -1.0,
+            "actuators.carrier.motor.bandwidth",
+        ),
+        (
+            |s| s.actuators.joints[4].torque_limit = 0.0,
+            "actuators.joints[4].torque_limit",
+        ),
+        (
+            |s| s.actuators.friction.coulomb_velocity = 0.0,
+            "actuators.friction.coulomb_velocity",
+        ),
     ];
     for (spoil, key) in cases {
         let mut s = Scenario::default();
@@ -352,10 +385,15 @@ fn bad_world_values_are_refused_naming_the_key() {
             Err(e) => e.to_string(),
             Ok(_) => panic!("{key} accepted from TOML"),
         };
-        assert!(err.contains(key.split('[').next().unwrap().rsplit('.').next().unwrap()), "{key}: {err}");
+        assert!(
+            err.contains(key.split('[').next().unwrap().rsplit('.').next().unwrap()),
+            "{key}: {err}"
+        );
     }
     // Unknown keys in the new sections are refused by name.
-    let text = Scenario::default().to_toml().replacen("[timing]\n", "[timing]\ndelay = 3\n", 1);
+    let text = Scenario::default()
+        .to_toml()
+        .replacen("[timing]\n", "[timing]\ndelay = 3\n", 1);
     let err = Scenario::from_toml(&text).unwrap_err().to_string();
     assert!(err.contains("delay"), "{err}");
 }

@@ -117,8 +117,7 @@ pub fn transform<T: Real>(
         (
             half * (a / b).ln(),
             xi,
-            -perf.mu_d / mu * xi
-                + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d,
+            -perf.mu_d / mu * xi + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d,
         )
     };
     let e_delta_d = xi * r;

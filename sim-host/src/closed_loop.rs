@@ -3,14 +3,14 @@
 
 use std::time::Instant;
 
-use controller::model::task_vector;
-use controller::{Output, Sensors};
 use crate::plant::{CaptureReport, Plant, PlantError};
 use crate::scenario::Scenario;
 use crate::trace::TraceRow;
 use crate::world::actuators::Actuators;
 use crate::world::sensors::SensorModel;
 use crate::world::timing::Timing;
+use controller::model::task_vector;
+use controller::{Output, Sensors};
 
 /// Something that turns a sensor frame into an actuator output: the controller in this
 /// process, or a controller at the other end of a link.

@@ -115,21 +115,33 @@ pub fn main(args: CampaignArgs) -> Result<bool, String> {
                 "run {i} ({controller}), seed {}: score {:.4}, {}",
                 row.seed,
                 row.score(),
-                if row.all_pass() { "every claim passed".to_owned() } else { format!("failed: {}", row.reason()) }
+                if row.all_pass() {
+                    "every claim passed".to_owned()
+                } else {
+                    format!("failed: {}", row.reason())
+                }
             );
             println!("wrote {}", out.display());
             let csv = check.or_else(|| config.parent().map(|d| d.join("runs.csv")));
             match csv.filter(|p| p.exists()) {
                 Some(p) => {
                     let recorded = super::find_row(&c, &p, i, &controller)?;
-                    let same = recorded.figures.iter().zip(&row.figures).all(|(a, b)| a.to_bits() == b.to_bits())
+                    let same = recorded
+                        .figures
+                        .iter()
+                        .zip(&row.figures)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
                         && recorded.values == row.values
                         && recorded.seed == row.seed
                         && recorded.peak_torque.to_bits() == row.peak_torque.to_bits();
                     println!(
                         "replay vs {}: {}",
                         p.display(),
-                        if same { "identical, bit for bit" } else { "DIFFERENT" }
+                        if same {
+                            "identical, bit for bit"
+                        } else {
+                            "DIFFERENT"
+                        }
                     );
                     Ok(same)
                 }
@@ -138,7 +150,9 @@ pub fn main(args: CampaignArgs) -> Result<bool, String> {
         }
         None => {
             let f = args.fly;
-            let path = f.config.ok_or("campaign: give --config FILE (or merge / replay)")?;
+            let path = f
+                .config
+                .ok_or("campaign: give --config FILE (or merge / replay)")?;
             let c = load(&path, f.runs, f.seed)?;
             let shard = match f.shard {
                 Some(s) => Some(s),

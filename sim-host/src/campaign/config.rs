@@ -340,16 +340,14 @@ pub fn tree(s: &Scenario) -> Result<toml::Value, String> {
 impl Campaign {
     /// Reads a campaign file.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_text(&text, dir)
     }
 
     /// Parses and checks a campaign file (`dir`: where a relative `base` is found).
     pub fn from_text(text: &str, dir: &Path) -> Result<Self, String> {
-        let config: CampaignConfig =
-            toml::from_str(text).map_err(|e| format!("campaign: {e}"))?;
+        let config: CampaignConfig = toml::from_str(text).map_err(|e| format!("campaign: {e}"))?;
         let mut base = match &config.base {
             Some(p) => Scenario::load(&dir.join(p)).map_err(|e| e.to_string())?,
             None => Scenario::default(),

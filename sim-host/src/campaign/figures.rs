@@ -88,7 +88,10 @@ fn histograms(area: &Area, rows: &[RunRow]) -> Result<(), PlotError> {
             }))
             .map_err(draw_err)?;
         chart
-            .draw_series(LineSeries::new([(0.0, 0.0), (0.0, top)], BLACK.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                [(0.0, 0.0), (0.0, top)],
+                BLACK.stroke_width(2),
+            ))
             .map_err(draw_err)?;
     }
     Ok(())
@@ -108,9 +111,11 @@ fn scatter(area: &Area, keys: &[String], rows: &[RunRow], worst: &[u64]) -> Resu
     );
     for (k, panel) in panels.iter().enumerate().take(keys.len()) {
         let xs: Vec<f64> = rows.iter().map(|r| r.values[k]).collect();
-        let (x0, x1) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(*x), b.max(*x))
-        });
+        let (x0, x1) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
         let pad = ((x1 - x0) * 0.05).max(1e-12 + x0.abs() * 1e-6);
         let mut chart = ChartBuilder::on(panel)
             .caption(&keys[k], font(15))
@@ -129,9 +134,17 @@ fn scatter(area: &Area, keys: &[String], rows: &[RunRow], worst: &[u64]) -> Resu
         chart
             .draw_series(rows.iter().map(|r| {
                 let s = r.score();
-                let y = if s.is_finite() { s.max(FLOOR).log10() } else { hi };
+                let y = if s.is_finite() {
+                    s.max(FLOOR).log10()
+                } else {
+                    hi
+                };
                 let bad = worst.contains(&r.run);
-                let style = if bad { FAIL.filled() } else { PASS.mix(0.4).filled() };
+                let style = if bad {
+                    FAIL.filled()
+                } else {
+                    PASS.mix(0.4).filled()
+                };
                 Circle::new((r.values[k], y), if bad { 5 } else { 2 }, style)
             }))
             .map_err(draw_err)?;
@@ -160,7 +173,12 @@ fn trajectories(area: &Area, runs: &[(u64, Vec<TraceRow>)]) -> Result<(), PlotEr
         ),
         (
             "attitude error max(|th0 - Xd1|, |thBt - Xd4|) (deg), bound 0.5 deg",
-            |r| (r.x[0] - r.xd[0]).abs().max((r.x[3] - r.xd[3]).abs()).to_degrees(),
+            |r| {
+                (r.x[0] - r.xd[0])
+                    .abs()
+                    .max((r.x[3] - r.xd[3]).abs())
+                    .to_degrees()
+            },
             0.5,
         ),
     ];
@@ -183,6 +201,7 @@ fn trajectories(area: &Area, runs: &[(u64, Vec<TraceRow>)]) -> Result<(), PlotEr
         chart
             .configure_mesh()
             .x_desc("t since capture (s)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(font(13))
             .draw()
             .map_err(draw_err)?;
@@ -233,7 +252,10 @@ pub fn write(
     let p = dir.join(format!("{law}_claims.png"));
     render(
         &p,
-        &format!("{law}: each claim's figure against its bound over {} runs (red: failed)", rows.len()),
+        &format!(
+            "{law}: each claim's figure against its bound over {} runs (red: failed)",
+            rows.len()
+        ),
         |a| histograms(a, rows),
     )?;
     out.push(p);
@@ -250,7 +272,10 @@ pub fn write(
         let p = dir.join(format!("{law}_worst_trajectories.png"));
         render(
             &p,
-            &format!("{law}: tracking errors of the worst {} runs (replayed)", traces.len()),
+            &format!(
+                "{law}: tracking errors of the worst {} runs (replayed)",
+                traces.len()
+            ),
             |a| trajectories(a, traces),
         )?;
         out.push(p);

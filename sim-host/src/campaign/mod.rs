@@ -350,7 +350,9 @@ pub fn run(c: &Campaign, opts: &Options) -> Result<Outcome, String> {
 /// Joins the outputs of shards (`campaign.toml` and `runs.csv` in each folder) into
 /// `out`: the same `runs.csv` and `summary.json` as the unsharded campaign.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Campaign, CampaignSummary), String> {
-    let first = dirs.first().ok_or("campaign merge: give at least one folder")?;
+    let first = dirs
+        .first()
+        .ok_or("campaign merge: give at least one folder")?;
     let text = |d: &Path, f: &str| {
         std::fs::read_to_string(d.join(f)).map_err(|e| format!("{}: {e}", d.join(f).display()))
     };
@@ -403,7 +405,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Campaign, CampaignSummary)
 /// returns its row.
 pub fn replay(c: &Campaign, i: u64, name: &str, out: &Path) -> Result<RunRow, String> {
     if i >= c.config.runs {
-        return Err(format!("replay: run {i} is beyond the campaign's {} runs", c.config.runs));
+        return Err(format!(
+            "replay: run {i} is beyond the campaign's {} runs",
+            c.config.runs
+        ));
     }
     let (seed, values, scenario) = c.scenario(i)?;
     let (row, record) = fly_law(&scenario, name, i, seed, &values)?;

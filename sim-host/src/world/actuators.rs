@@ -136,8 +136,14 @@ impl ActuatorConfig {
             motor(format!("actuators.joints[{j}]"), m)?;
         }
         for (j, f) in self.friction.joints.iter().enumerate() {
-            non_negative(&format!("actuators.friction.joints[{j}].viscous"), f.viscous)?;
-            non_negative(&format!("actuators.friction.joints[{j}].coulomb"), f.coulomb)?;
+            non_negative(
+                &format!("actuators.friction.joints[{j}].viscous"),
+                f.viscous,
+            )?;
+            non_negative(
+                &format!("actuators.friction.joints[{j}].coulomb"),
+                f.coulomb,
+            )?;
         }
         let v = self.friction.coulomb_velocity;
         if !(v.is_finite() && v > 0.0) {
@@ -260,7 +266,10 @@ mod tests {
         assert!((total - 1.0).abs() < 1e-9, "delivered {total} N m s");
         assert!((a.wheel_momentum() + 1.0).abs() < 1e-9);
         // The other way it still works.
-        assert_eq!(a.deliver(&[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-3)[0], -1.0);
+        assert_eq!(
+            a.deliver(&[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-3)[0],
+            -1.0
+        );
     }
 
     #[test]
