@@ -1,7 +1,12 @@
 //! The world models around the controller (sim-host/src/world): each against its
 //! definition, the identity at zero values (today's loop, bit for bit), validation that
 //! names the key, and the controller under the noise case.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::field_reassign_with_default
+)]
 
 use controller::model::RobotVector;
 use controller::{Controller, Sensors};

@@ -232,8 +232,11 @@ pub struct Campaign {
     pub text: String,
 }
 
+/// One segment of a key: a table name and, for an array, an index (`None`: `[*]`).
+type Segment = (String, Option<Option<usize>>);
+
 /// A dotted key with optional indices: `a.b[2].c`, `a.b[*]`.
-fn parse_key(key: &str) -> Result<Vec<(String, Option<Option<usize>>)>, String> {
+fn parse_key(key: &str) -> Result<Vec<Segment>, String> {
     key.split('.')
         .map(|part| match part.split_once('[') {
             None => Ok((part.to_owned(), None)),
@@ -257,7 +260,7 @@ fn parse_key(key: &str) -> Result<Vec<(String, Option<Option<usize>>)>, String> 
 
 fn slots<'a>(
     v: &'a mut toml::Value,
-    path: &[(String, Option<Option<usize>>)],
+    path: &[Segment],
     key: &str,
 ) -> Result<Vec<&'a mut toml::Value>, String> {
     let Some(((name, idx), rest)) = path.split_first() else {

@@ -165,7 +165,8 @@ fn trajectories(area: &Area, runs: &[(u64, Vec<TraceRow>)]) -> Result<(), PlotEr
         .iter()
         .filter_map(|(_, r)| r.last().map(|x| x.t))
         .fold(1.0f64, f64::max);
-    let series: [(&str, fn(&TraceRow) -> f64, f64); 2] = [
+    type Error = fn(&TraceRow) -> f64;
+    let series: [(&str, Error, f64); 2] = [
         (
             "plug position error max(|xBt - Xd2|, |yBt - Xd3|) (m), bound 1e-3 m",
             |r| (r.x[1] - r.xd[1]).abs().max((r.x[2] - r.xd[2]).abs()),
