@@ -6,7 +6,7 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits, `0x0Axx` contact estimator). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
@@ -247,7 +247,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 136;
+pub const KEY_COUNT: usize = 139;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -316,6 +316,7 @@ key_table! {
     0x0403, "funnel.edge", Num, (funnel.edge);
     0x0404, "funnel.initial_policy", PolicyK, (funnel.initial_policy);
     0x0405, "funnel.widen_factor", Num, (funnel.widen_factor);
+    0x0406, "funnel.gain_edge", Num, (funnel.gain_edge);
     0x0410, "funnel.kappa_lo[0]", Num, (funnel.kappa_lo[0]);
     0x0411, "funnel.kappa_lo[1]", Num, (funnel.kappa_lo[1]);
     0x0412, "funnel.kappa_lo[2]", Num, (funnel.kappa_lo[2]);
@@ -386,6 +387,8 @@ key_table! {
     0x0A0C, "contact.guard", Num, (contact.guard);
     0x0A0D, "contact.excited_std", Num, (contact.excited_std);
     0x0A0E, "contact.plan_time", Num, (contact.plan_time);
+    0x0B00, "filter.rate_bandwidth", Num, (filter.rate_bandwidth);
+    0x0B01, "filter.angle_bandwidth", Num, (filter.angle_bandwidth);
 }
 
 /// The `i`-th key of the table.

@@ -19,6 +19,7 @@ pub mod contact;
 pub mod controller;
 pub mod distribution;
 pub mod faults;
+pub mod filter;
 pub mod funnel;
 pub mod impedance;
 pub mod law;

@@ -3,15 +3,14 @@
 
 use std::time::Instant;
 
+use crate::plant::{CaptureReport, Plant, PlantError};
+use crate::scenario::Scenario;
+use crate::trace::TraceRow;
+use crate::world::actuators::Actuators;
+use crate::world::sensors::SensorModel;
+use crate::world::timing::Timing;
 use controller::model::task_vector;
 use controller::{Output, Sensors};
-use rand::rngs::StdRng;
-use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
-
-use crate::plant::{CaptureReport, Plant, PlantError};
-use crate::scenario::{Noise, Scenario};
-use crate::trace::TraceRow;
 
 /// Something that turns a sensor frame into an actuator output: the controller in this
 /// process, or a controller at the other end of a link.
@@ -135,43 +134,6 @@ pub struct RunRecord {
     pub enabled_at: Option<f64>,
 }
 
-/// Seeded sensor noise.
-struct SensorNoise {
-    rng: StdRng,
-    cfg: Noise,
-}
-
-impl SensorNoise {
-    fn new(cfg: Noise) -> Self {
-        Self {
-            rng: StdRng::seed_from_u64(cfg.seed),
-            cfg,
-        }
-    }
-    fn sample(&mut self, sigma: f64) -> f64 {
-        if sigma > 0.0 {
-            Normal::new(0.0, sigma)
-                .map(|n| n.sample(&mut self.rng))
-                .unwrap_or(0.0)
-        } else {
-            0.0
-        }
-    }
-    fn apply(&mut self, s: &mut Sensors<f64>) {
-        let c = self.cfg;
-        for i in 0..9 {
-            let (p, v) = if i < 2 {
-                (c.position, c.speed)
-            } else {
-                (c.angle, c.rate)
-            };
-            s.q[i] += self.sample(p);
-            s.qd[i] += self.sample(v);
-        }
-        s.fe += self.sample(c.force);
-    }
-}
-
 /// How a flight ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ending {
@@ -265,8 +227,10 @@ pub fn fly_observed(
     .map_err(RunError::Plant)?;
     let dt = config.dt;
     let steps = (scenario.duration / dt).round() as u64;
-    let mut noise = SensorNoise::new(scenario.noise);
     let mut force_sensor = crate::world::force_sensor::ForceSensor::new(scenario.force_sensor);
+    let mut sensor_model = SensorModel::new(scenario.noise, scenario.sensors, dt);
+    let mut timing = Timing::new(scenario.timing, scenario.noise.seed);
+    let mut actuators = Actuators::new(scenario.actuators);
     let mut rows = Vec::with_capacity((steps as usize).saturating_add(1).min(RESERVE_ROWS));
     let mut enabled_at = None;
     let mut ending = Ending::Complete;
@@ -275,13 +239,8 @@ pub fn fly_observed(
         let t = k as f64 * dt;
         let (q, qd) = (plant.q(), plant.qd());
         let contact = plant.contact(plant.z(), plant.zd());
-        let mut sensors = Sensors {
-            t,
-            q: q.into(),
-            qd: qd.into(),
-            fe: force_sensor.read(contact.force),
-        };
-        noise.apply(&mut sensors);
+        let sensors: Sensors<f64> =
+            sensor_model.measure(t, q.into(), qd.into(), force_sensor.read(contact.force));
         let out = match endpoint.exchange(k, &sensors) {
             Ok(out) => out,
             Err(e) => {
@@ -296,6 +255,15 @@ pub fn fly_observed(
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
         }
+        let act = timing.actuate(out.torques);
+        // The torques that act over the coming step (the trace's tau columns): the
+        // actuators' output once the command has arrived.
+        let first = if act.split > 0.0 {
+            Some(actuators.deliver(&act.before, act.split))
+        } else {
+            None
+        };
+        let applied = actuators.deliver(&act.after, dt - act.split);
         let mut row = TraceRow::new(
             t,
             &plant,
@@ -304,6 +272,7 @@ pub fn fly_observed(
             sensors.fe,
             &out,
         );
+        row.tau = applied;
         // The nominal plan is the host's to know: over a link the controller's telemetry
         // is decimated and held, and would lag the ramp. What the controller re-planned
         // for its estimate of the jack only it knows: Fd in docking, Xd3 and Fd in
@@ -342,7 +311,13 @@ pub fn fly_observed(
             }
         }
         if k < steps {
-            if let Err(e) = plant.step(&out.torques) {
+            let advanced = match first {
+                Some(before) => plant
+                    .advance(&before, act.split)
+                    .and_then(|()| plant.advance(&applied, dt - act.split)),
+                None => plant.step(&applied),
+            };
+            if let Err(e) = advanced {
                 ending = Ending::Failed {
                     t,
                     step: k,

@@ -186,6 +186,8 @@ enum Command {
     /// The controller node on a byte stream (the program `--link pipe` starts; the same as
     /// the `controller-node` executable).
     Node(sim_host::node_process::NodeArgs),
+    /// Monte Carlo campaign over dispersed scenarios (docs/CAMPAIGN.md); `merge`, `replay`.
+    Campaign(sim_host::campaign::cli::CampaignArgs),
     /// Free (zero-torque) closed-chain motion after the capture, with energy, momentum and
     /// lock residuals over time.
     Drift {
@@ -281,6 +283,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 console::out(&(text + "\n"))?;
             } else {
                 console::out(&model::render_text(&report))?;
+            }
+        }
+        Command::Campaign(args) => {
+            if !sim_host::campaign::cli::main(args).map_err(Failure::Run)? {
+                return Err(Failure::Check(
+                    "campaign replay differs from its recorded row".into(),
+                ));
             }
         }
         Command::Drift {

@@ -10,7 +10,10 @@ use controller::model::{Params, RobotVector, TargetVector};
 use serde::{Deserialize, Serialize};
 
 use crate::plant::{Environment, PlantConfig};
+use crate::world::actuators::ActuatorConfig;
 use crate::world::force_sensor::ForceSensorConfig;
+use crate::world::sensors::SensorConfig;
+use crate::world::timing::TimingConfig;
 
 /// Initial state at capture.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -102,11 +105,20 @@ pub struct Scenario {
     pub environment: Environment,
     /// The controller's configuration, including its nominal model.
     pub controller: Config<f64>,
-    /// Sensor noise.
+    /// Group white noise on the sensor frame (and the seed of every random stream).
     pub noise: Noise,
     /// The contact force sensor (bias, seeded noise).
     #[serde(default)]
     pub force_sensor: ForceSensorConfig,
+    /// Sensor models: bias, drift, per-channel noise, star tracker, encoders, rate source.
+    #[serde(default)]
+    pub sensors: SensorConfig,
+    /// Measurement-to-actuation delay and jitter.
+    #[serde(default)]
+    pub timing: TimingConfig,
+    /// Actuator lag, limits, friction, the carrier's wheel.
+    #[serde(default)]
+    pub actuators: ActuatorConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -137,6 +149,9 @@ impl Default for Scenario {
             controller,
             noise: Noise::default(),
             force_sensor: ForceSensorConfig::default(),
+            sensors: SensorConfig::default(),
+            timing: TimingConfig::default(),
+            actuators: ActuatorConfig::default(),
         }
     }
 }
@@ -233,6 +248,11 @@ impl Scenario {
         {
             return bad("`noise`: standard deviations must be finite and >= 0".into());
         }
+        self.sensors.validate().map_err(ScenarioError::Invalid)?;
+        self.timing
+            .validate(self.controller.dt)
+            .map_err(ScenarioError::Invalid)?;
+        self.actuators.validate().map_err(ScenarioError::Invalid)?;
         Ok(())
     }
 
@@ -243,6 +263,7 @@ impl Scenario {
             environment: self.environment,
             dt: self.controller.dt,
             substeps: self.plant.substeps,
+            friction: self.actuators.friction,
         }
     }
 }

@@ -159,6 +159,9 @@ pub struct Summary {
     pub funnel_violations_measured: usize,
     /// Largest measured `|e_i| / mu`.
     pub funnel_peak_ratio_measured: f64,
+    /// Steps on which the controller's measured error was outside the funnel while the
+    /// true error was inside: violations caused by measurement noise, not by the robot.
+    pub funnel_violations_noise: usize,
     /// Peak `|tau_i|` (N m), `[tau0..tau6]`.
     pub peak_torques: [f64; 7],
     /// Peak `|tau_i|` after the first second of each stage transient... over stage 3 only (N m).
@@ -355,6 +358,25 @@ pub fn summarize(
         e
     });
     let (violations_measured, peak_ratio_measured, _) = funnel(&|r| r.e);
+    // Measured out, truly in: the noise's doing.
+    let outside = |e: &[f64; 4], mu: f64| {
+        (0..4).any(|i| {
+            let bound = if e[i] >= 0.0 {
+                f.kappa_hi[i]
+            } else {
+                f.kappa_lo[i]
+            };
+            e[i].abs() >= bound * mu
+        })
+    };
+    let noise_violations = rows
+        .iter()
+        .filter(|r| r.enabled() && r.mu.is_finite())
+        .filter(|r| {
+            let truth = [0, 1, 2, 3].map(|i| r.x[i] - r.xc[i]);
+            outside(&r.e, r.mu) && !outside(&truth, r.mu)
+        })
+        .count();
     let mut peak = [0.0f64; 7];
     let mut peak3 = [0.0f64; 7];
     for r in rows {
@@ -476,6 +498,7 @@ pub fn summarize(
         funnel_peak_ratio: peak_ratio,
         funnel_violations_measured: violations_measured,
         funnel_peak_ratio_measured: peak_ratio_measured,
+        funnel_violations_noise: noise_violations,
         peak_torques: peak,
         peak_torques_stage3: peak3,
         insertion_depth: depth,
@@ -574,8 +597,12 @@ impl Summary {
                 .join(", ")
         );
         s += &format!(
-            "funnel peak |e|/mu {:.3} true ({} steps out), {:.3} measured ({} steps out), fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
-            self.funnel_peak_ratio, self.funnel_violations, self.funnel_peak_ratio_measured, self.funnel_violations_measured, self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
+            "funnel: true peak |X-Xc|/mu {:.3}, {} steps out; measured peak |e|/mu {:.3}, {} steps out, {} of them caused by measurement noise\n",
+            self.funnel_peak_ratio, self.funnel_violations, self.funnel_peak_ratio_measured, self.funnel_violations_measured, self.funnel_violations_noise
+        );
+        s += &format!(
+            "fault steps {}, saturated steps {}, wall {:.1} s ({:.1}x real time)\n",
+            self.fault_steps, self.saturated_steps, self.wall_time, self.real_time_factor
         );
         s
     }
