@@ -114,6 +114,10 @@ pub struct MissionConfig<T> {
 }
 
 #[cfg(feature = "serde")]
+fn default_gain_edge<T: Real>() -> T {
+    c(0.9)
+}
+#[cfg(feature = "serde")]
 fn default_mode() -> MissionMode {
     MissionMode::Docking
 }
@@ -152,7 +156,10 @@ pub struct ImpedanceConfig<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct FunnelConfig<T> {
     /// `mu0`.
@@ -170,7 +177,8 @@ pub struct FunnelConfig<T> {
     pub edge: T,
     /// **Ours**: fraction of the funnel beyond which the transformation is continued by
     /// its tangent (bounded gain, docs/CONTROLLER.md "Measurement noise"); `1` = off (the
-    /// paper's unbounded gain up to `edge`).
+    /// paper's unbounded gain up to `edge`). Absent from a file: 0.9.
+    #[cfg_attr(feature = "serde", serde(default = "default_gain_edge"))]
     pub gain_edge: T,
     /// **Ours**: policy for an initial error outside the funnel.
     pub initial_policy: InitialFunnelPolicy,
@@ -244,6 +252,16 @@ pub struct FilterConfig<T> {
     pub rate_bandwidth: T,
 }
 
+impl<T: Real> FilterConfig<T> {
+    /// Both filters off (the measurements used as they come).
+    pub fn off() -> Self {
+        Self {
+            angle_bandwidth: T::zero(),
+            rate_bandwidth: T::zero(),
+        }
+    }
+}
+
 /// Limits beyond which a sensor frame is refused as out of range (**ours**).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
@@ -306,7 +324,8 @@ pub struct Config<T> {
     pub torque_limit: [T; 7],
     /// Sensor plausibility limits.
     pub input_limits: InputLimits<T>,
-    /// Measurement filtering.
+    /// Measurement filtering (absent from a file: off).
+    #[cfg_attr(feature = "serde", serde(default = "FilterConfig::off"))]
     pub filter: FilterConfig<T>,
     /// Consecutive refused steps after which the controller latches safe mode.
     pub fault_limit: u32,
@@ -470,10 +489,7 @@ impl<T: Real> Config<T> {
                 force: c(1e4),
             },
             fault_limit: 50,
-            filter: FilterConfig {
-                angle_bandwidth: T::zero(),
-                rate_bandwidth: T::zero(),
-            },
+            filter: FilterConfig::off(),
         }
     }
 

@@ -46,10 +46,11 @@ pub const CLAIMS: [ClaimDef; 5] = [
         lower_is_better: true,
     },
     ClaimDef {
+        // Docking: |depth - 0.4 m| (two-sided, sim-host's summary).
         name: "insertion_m",
-        bound: 0.4,
+        bound: 1e-3,
         unit: "m",
-        lower_is_better: false,
+        lower_is_better: true,
     },
 ];
 

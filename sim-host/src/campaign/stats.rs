@@ -161,6 +161,8 @@ pub fn summarize(
                         .iter()
                         .filter(|r| r.error.is_empty())
                         .map(|r| r.figures[c])
+                        // A claim not evaluated (no data in its window) has no figure.
+                        .filter(|f| f.is_finite())
                         .collect();
                     figs.sort_by(f64::total_cmp);
                     ClaimStats {
