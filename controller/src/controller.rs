@@ -190,6 +190,14 @@ struct State<T: Real> {
 }
 
 impl<T: Real> State<T> {
+    fn set_mode(&mut self, mode: Mode) {
+        #[cfg(feature = "defmt")]
+        if mode != self.mode {
+            defmt::info!("controller mode {} -> {}", self.mode, mode);
+        }
+        self.mode = mode;
+    }
+
     fn new(cfg: &Config<T>) -> Self {
         Self {
             mode: Mode::Standby,
@@ -214,6 +222,14 @@ impl<T: Real> State<T> {
 pub struct Controller<T: Real> {
     cfg: Config<T>,
     st: State<T>,
+}
+
+/// The fault a model error raises.
+fn model_fault(e: ModelError) -> Faults {
+    match e {
+        ModelError::NonFinite => Faults::INPUT_NON_FINITE,
+        _ => Faults::MODEL_SINGULAR,
+    }
 }
 
 fn add<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
@@ -275,11 +291,7 @@ impl<T: Real> Controller<T> {
     }
 
     fn set_mode(&mut self, mode: Mode) {
-        #[cfg(feature = "defmt")]
-        if mode != self.st.mode {
-            defmt::info!("controller mode {} -> {}", self.st.mode, mode);
-        }
-        self.st.mode = mode;
+        self.st.set_mode(mode);
     }
 
     /// Applies a mode command.
@@ -384,17 +396,22 @@ impl<T: Real> Controller<T> {
             return self.refuse(input);
         }
         self.st.last_t = Some(s.t);
-        let cfg = self.cfg;
+        // Borrowed, not copied: the configuration is read-only during a step.
+        let cfg = &self.cfg;
         let reference = reference(&cfg.mission, s.t);
         self.st.stage = reference.stage;
         let q = RobotVector::from(s.q);
         let qd = RobotVector::from(s.qd);
-        let model = reduced_model(&cfg.model, &q, &qd)
-            .and_then(|r| task_model(&cfg.model, &q, &qd, &r).map(|t| (r, t)));
-        let (reduced, task) = match model {
-            Ok(m) => m,
-            Err(ModelError::NonFinite) => return self.refuse(Faults::INPUT_NON_FINITE),
-            Err(_) => return self.refuse(Faults::MODEL_SINGULAR),
+        // The model results stay where they were built; the step reads them by reference.
+        let reduced = reduced_model(&cfg.model, &q, &qd);
+        let reduced = match &reduced {
+            Ok(r) => r,
+            Err(e) => return self.refuse(model_fault(*e)),
+        };
+        let task = task_model(&cfg.model, &q, &qd, reduced);
+        let task = match &task {
+            Ok(t) => t,
+            Err(e) => return self.refuse(model_fault(*e)),
         };
 
         // Impedance outer loop, off in stage 1 and while not driving.
@@ -428,7 +445,7 @@ impl<T: Real> Controller<T> {
             self.st.enabled_at = s.t;
             self.st.enable_requested = false;
             self.st.auto_armed = false;
-            self.set_mode(Mode::Active);
+            self.st.set_mode(Mode::Active);
         }
         let active = self.st.mode == Mode::Active;
         let elapsed = if active { s.t - self.st.enabled_at } else { z };

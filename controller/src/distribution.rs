@@ -30,11 +30,10 @@ pub fn distribute<T: Real>(
     tau_pref: &SVector<T, 7>,
     limits: &[T; 7],
 ) -> Option<Distributed<T>> {
+    // tau_pref + B^T (B B^T)^-1 (tauc - B tau_pref): the same sum, with one solve.
     let bbt = b * b.transpose();
     let chol = bbt.cholesky()?;
-    let particular = b.transpose() * chol.solve(tau_c);
-    let null = tau_pref - b.transpose() * chol.solve(&(b * tau_pref));
-    let mut torques = particular + null;
+    let mut torques = tau_pref + b.tr_mul(&chol.solve(&(tau_c - b * tau_pref)));
     let mut scale = T::one();
     for (t, l) in torques.iter().zip(limits) {
         let a = t.abs();

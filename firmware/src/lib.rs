@@ -44,6 +44,22 @@ pub fn exit(code: i32) -> ! {
     }
 }
 
+/// Marker called just before each measured `Controller::step` (stepcost): the TCG profile
+/// plugin (`tools/insn-profile`) starts counting at its first instruction. Not inlined and
+/// distinct from [`profile_end`] (different bodies, so the linker cannot fold them).
+#[inline(never)]
+#[no_mangle]
+pub extern "C" fn stepcost_profile_begin() {
+    core::hint::black_box(0x5EED_0001u32);
+}
+
+/// Marker called just after each measured step: the profile plugin stops counting.
+#[inline(never)]
+#[no_mangle]
+pub extern "C" fn stepcost_profile_end() {
+    core::hint::black_box(0x5EED_0002u32);
+}
+
 /// With feature `prove-panic-detection`: one reachable `index out of bounds` panic, which
 /// the `no-panic-proof` link must catch (the CI script checks that this build fails to
 /// link). Without the feature: nothing.

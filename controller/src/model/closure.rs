@@ -11,8 +11,8 @@ use core::f64::consts::PI;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::kinematics::{
-    angular_jacobian, arm_rates, block, segment, target_point, target_point_bias,
-    target_point_jacobian, unit, ArmFrame, RobotVector, Side, TargetVector,
+    angular_jacobian, arm_rates, perp, rotate_by, segment, target_point, target_point_bias,
+    target_point_jacobian, unit, ArmFrame, Kinematics, RobotVector, Side, TargetVector,
 };
 use super::params::Params;
 use crate::real::{c, wrap_angle, Real};
@@ -209,59 +209,86 @@ pub fn velocity_map<T: Real>(
     qld: &IndependentVector<T>,
 ) -> Result<VelocityMap<T>, ModelError> {
     check_finite(q)?;
+    velocity_map_of(p, &Kinematics::new(p, q), qld)
+}
+
+/// [`velocity_map`] from the kinematics of the configuration (evaluated once per step).
+///
+/// `G = [I6; G_R; Jt]`: the target centre is a point of link 3 and its angle that of link 3
+/// (`Jt`, 3x6, Eq. 8); the right arm's rates follow from `J_Rth thR' = J_tR qt' - J_Rb qB'`
+/// (Eqs. 9-10), `G_R = J_Rth^-1 (J_tR Jt - J_Rb)`. The identity block is not multiplied:
+/// `z' = [qL'; G_R qL'; Jt qL']`.
+pub fn velocity_map_of<T: Real>(
+    p: &Params<T>,
+    kin: &Kinematics<T>,
+    qld: &IndependentVector<T>,
+) -> Result<VelocityMap<T>, ModelError> {
     check_finite(qld)?;
-    let left = ArmFrame::new(p, q, Side::Left);
-    let right = ArmFrame::new(p, q, Side::Right);
-    let qt = target_from_left(p, q);
-    let centre = Vector2::new(qt.x, qt.y);
+    let (left, right) = (&kin.left, &kin.right);
+    let (o, z) = (T::one(), T::zero());
 
-    // Target rows: the centre is a point of link 3, the angle that of link 3.
-    let jc = left.point_jacobian(3, &centre);
+    // Target rows `Jt`: the centre is dL beyond the end of link 3, the angle that of link 3.
+    let centre = left.point(3, &Vector2::new(p.links[2].length + p.grip_left, z));
+    let qt = Vector3::new(centre.x, centre.y, left.angle[3]);
     let mut jt = SMatrix::<T, 3, 6>::zeros();
-    jt.fixed_view_mut::<2, 6>(0, 0)
-        .copy_from(&jc.fixed_columns::<6>(0));
-    jt.fixed_view_mut::<1, 6>(2, 0)
-        .copy_from(&angular_jacobian::<T>(Side::Left, 3).fixed_columns::<6>(0));
+    jt[(0, 0)] = o;
+    jt[(1, 1)] = o;
+    for (mut col, pivot) in jt.column_iter_mut().skip(2).zip(left.pivot.iter()) {
+        let lever = perp(&(centre - pivot));
+        col[0] = lever.x;
+        col[1] = lever.y;
+        col[2] = o;
+    }
 
-    // Right rows: J_Rth thR' = J_tR qt' - J_Rb qB'.
+    // Right rows: `J_Rth` (3x3, columns th4..th6 of the end-effector and link 6's angle).
     let ee = right.end_effector();
-    let mut jr = SMatrix::<T, 3, 9>::zeros();
-    jr.fixed_view_mut::<2, 9>(0, 0)
-        .copy_from(&right.point_jacobian(3, &ee));
-    jr.fixed_view_mut::<1, 9>(2, 0)
-        .copy_from(&angular_jacobian(Side::Right, 3));
-    let j_theta: Matrix3<T> = block(&jr, 0, 6);
-    let grip = p.grip_right_offset();
-    let mut jtr = Matrix3::<T>::zeros();
-    jtr.fixed_view_mut::<2, 3>(0, 0)
-        .copy_from(&target_point_jacobian(&qt, &grip));
-    jtr[(2, 2)] = T::one();
+    let lever = |i: usize| perp(&(ee - right.pivot[i.min(4)]));
+    let (l0, l1, l2, l3) = (lever(0), lever(1), lever(2), lever(3));
+    let j_theta = Matrix3::new(l1.x, l2.x, l3.x, l1.y, l2.y, l3.y, o, o, o);
     let sin5 = j_theta.determinant() / (p.links[3].length * p.links[4].length);
     if !(sin5.abs() > c::<T>(SINGULAR_SIN)) {
         return Err(ModelError::Singular);
     }
     let j_theta_inv = j_theta.try_inverse().ok_or(ModelError::Singular)?;
-    let mut jb = SMatrix::<T, 3, 6>::zeros();
-    jb.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&jr.fixed_columns::<3>(0));
-    let g_right = j_theta_inv * (jtr * jt - jb);
+    // `J_tR Jt - J_Rb`: the grip point moves with the target (`J_tR`: identity plus the
+    // lever of the grip on the angle), less the motion of the end-effector through the
+    // carrier coordinates (`J_Rb`: x0, y0 and the lever from O0 on th0).
+    let grip = rotate_by(&left.axis[3], &p.grip_right_offset());
+    let gl = perp(&grip);
+    let mut rhs = jt;
+    for mut col in rhs.column_iter_mut() {
+        let w = col[2];
+        col[0] += gl.x * w;
+        col[1] += gl.y * w;
+    }
+    rhs[(0, 0)] -= o;
+    rhs[(1, 1)] -= o;
+    rhs[(0, 2)] -= l0.x;
+    rhs[(1, 2)] -= l0.y;
+    rhs[(2, 2)] -= o;
+    let g_right = j_theta_inv * rhs;
 
     let mut g = SMatrix::<T, 12, 6>::zeros();
     g.fixed_view_mut::<6, 6>(0, 0).fill_with_identity();
     g.fixed_view_mut::<3, 6>(6, 0).copy_from(&g_right);
     g.fixed_view_mut::<3, 6>(9, 0).copy_from(&jt);
+    let mut zd = ChainVector::zeros();
+    zd.fixed_rows_mut::<6>(0).copy_from(qld);
+    zd.fixed_rows_mut::<3>(6).copy_from(&(g_right * qld));
+    zd.fixed_rows_mut::<3>(9).copy_from(&(jt * qld));
 
-    // Biases, from the full velocity implied by qL'.
-    let zd = g * qld;
+    // Biases, from the full velocity implied by qL': the target centre's centripetal
+    // acceleration (a point of link 3), and the right arm's rates that keep its grip.
     let qd: RobotVector<T> = segment(&zd, 0);
-    let qtd: TargetVector<T> = segment(&zd, 9);
     let ac = left.point_bias(&arm_rates(&qd, Side::Left), 3, &centre);
-    let a_target = Vector3::new(ac.x, ac.y, T::zero());
-    let a_grip = target_point_bias(&qt, &qtd, &grip);
+    let wt = zd[11];
+    let a_grip = -grip * (wt * wt);
     let a_ee = right.point_bias(&arm_rates(&qd, Side::Right), 3, &ee);
-    let rhs = jtr * a_target + Vector3::new(a_grip.x - a_ee.x, a_grip.y - a_ee.y, T::zero());
+    let d = ac + a_grip - a_ee;
     let mut bias = ChainVector::zeros();
-    bias.fixed_rows_mut::<3>(6).copy_from(&(j_theta_inv * rhs));
-    bias.fixed_rows_mut::<3>(9).copy_from(&a_target);
+    bias.fixed_rows_mut::<3>(6)
+        .copy_from(&(j_theta_inv * Vector3::new(d.x, d.y, z)));
+    bias[9] = ac.x;
+    bias[10] = ac.y;
     Ok(VelocityMap { g, bias, zd, qt })
 }

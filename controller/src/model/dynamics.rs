@@ -6,9 +6,11 @@
 //! plane, so they add no bias). The bias is checked against the Christoffel symbols of
 //! `M(q)` by finite differences in the tests.
 
-use nalgebra::{SMatrix, Vector2};
+use nalgebra::{SMatrix, SVector, Vector2};
 
-use super::kinematics::{angular_jacobian, arm_rates, ArmFrame, RobotVector, Side, TH0};
+use super::kinematics::{
+    angular_jacobian, arm_rates, ArmFrame, Kinematics, RobotVector, Side, TH0,
+};
 use super::params::Params;
 use crate::real::Real;
 
@@ -42,6 +44,11 @@ pub struct BodyState<T: Real> {
 }
 
 /// Evaluates `M(q)` and the bias `C(q, q') q'` in one pass over the bodies.
+///
+/// Accumulated in place, one rank-one update `m Jv_x^T Jv_x` per Jacobian row on the
+/// lower triangle (then mirrored): no 9x9 temporaries. The controller's step does not form
+/// `M` at all (it projects body by body, `reduced::reduced_model`); this is the plant's
+/// and the tests' free-floating model.
 pub fn free_floating<T: Real>(
     p: &Params<T>,
     q: &RobotVector<T>,
@@ -53,19 +60,41 @@ pub fn free_floating<T: Real>(
     mass[(0, 0)] = p.carrier_mass;
     mass[(1, 1)] = p.carrier_mass;
     mass[(TH0, TH0)] = p.carrier_inertia;
+    let kin = Kinematics::new(p, q);
     for side in [Side::Left, Side::Right] {
-        let frame = ArmFrame::new(p, q, side);
+        let frame = kin.arm(side);
         let rates = arm_rates(qd, side);
         for k in 1..=3 {
             let link = &p.links[side.first_link() + k - 1];
             let r = frame.point(k, &p.com_offset(side.first_link() + k - 1));
             let jv = frame.point_jacobian(k, &r);
-            let jw = angular_jacobian::<T>(side, k);
-            mass += jv.transpose() * jv * link.mass + jw.transpose() * jw * link.inertia;
-            bias += jv.transpose() * frame.point_bias(&rates, k, &r) * link.mass;
+            let jw = angular_jacobian::<T>(side, k).transpose();
+            let (vx, vy) = (jv.row(0).transpose(), jv.row(1).transpose());
+            add_outer(&mut mass, link.mass, &vx);
+            add_outer(&mut mass, link.mass, &vy);
+            add_outer(&mut mass, link.inertia, &jw);
+            let a = frame.point_bias(&rates, k, &r);
+            bias += (vx * a.x + vy * a.y) * link.mass;
         }
     }
+    mass.fill_upper_triangle_with_lower_triangle();
     FreeFloating { mass, bias }
+}
+
+/// `m += alpha v v^T` on the lower triangle (mirrored once when the sum is complete).
+#[inline]
+pub(crate) fn add_outer<T: Real, const N: usize>(
+    m: &mut SMatrix<T, N, N>,
+    alpha: T,
+    v: &SVector<T, N>,
+) {
+    // Constant trip counts with `i, j < N` from the ranges: unrolled, no bounds checks left.
+    for j in 0..N {
+        let s = alpha * v[j];
+        for i in j..N {
+            m[(i, j)] += s * v[i];
+        }
+    }
 }
 
 /// The seven robot bodies (carrier, links 1..6) with their velocities, from the

@@ -73,7 +73,21 @@ pub fn block<T: Real, const R: usize, const C: usize, const R2: usize, const C2:
 /// Unit vector at angle `a`.
 #[inline]
 pub fn unit<T: Real>(a: T) -> Vector2<T> {
-    Vector2::new(a.cos(), a.sin())
+    let (s, co) = a.sincos();
+    Vector2::new(co, s)
+}
+
+/// `r` rotated by the angle whose unit vector is `u = (cos a, sin a)`: the rotation of
+/// [`rotate`] without evaluating the angle's sine and cosine again.
+#[inline]
+pub fn rotate_by<T: Real>(u: &Vector2<T>, r: &Vector2<T>) -> Vector2<T> {
+    Vector2::new(u.x * r.x - u.y * r.y, u.y * r.x + u.x * r.y)
+}
+
+/// `r` rotated by minus the angle of the unit vector `u` (`R(a)^T r`).
+#[inline]
+pub fn unrotate_by<T: Real>(u: &Vector2<T>, r: &Vector2<T>) -> Vector2<T> {
+    Vector2::new(u.x * r.x + u.y * r.y, u.x * r.y - u.y * r.x)
 }
 
 /// `v` rotated by +90 degrees (`k x v` in the plane).
@@ -91,21 +105,23 @@ pub fn cross<T: Real>(a: &Vector2<T>, b: &Vector2<T>) -> T {
 /// Vector `r` given in a frame at angle `a`, expressed in the parent frame.
 #[inline]
 pub fn rotate<T: Real>(a: T, r: &Vector2<T>) -> Vector2<T> {
-    let (s, co) = (a.sin(), a.cos());
-    Vector2::new(co * r.x - s * r.y, s * r.x + co * r.y)
+    rotate_by(&unit(a), r)
 }
 
 /// Absolute angles and joint positions of one arm at one configuration.
 ///
 /// Body 0 is the carrier, bodies 1-3 the arm's links. `pivot[0]` is the carrier centroid
 /// O0, `pivot[k]` the proximal joint of link k, `pivot[4]` the end of link 3 (the
-/// end-effector).
+/// end-effector). `axis[k] = (cos, sin)` of `angle[k]`: each body's rotation is evaluated
+/// once, here, and every point, Jacobian and bias of the step reuses it.
 #[derive(Clone, Copy, Debug)]
 pub struct ArmFrame<T: Real> {
     /// Which arm.
     pub side: Side,
     /// Absolute angle of body k (k = 0 carrier, 1..3 links).
     pub angle: [T; 4],
+    /// Unit vector of body k's x axis, `(cos angle[k], sin angle[k])`.
+    pub axis: [Vector2<T>; 4],
     /// Pivots: O0, shoulder, elbow, wrist, end-effector.
     pub pivot: [Vector2<T>; 5],
 }
@@ -113,6 +129,17 @@ pub struct ArmFrame<T: Real> {
 impl<T: Real> ArmFrame<T> {
     /// Forward kinematics of one arm.
     pub fn new(p: &Params<T>, q: &RobotVector<T>, side: Side) -> Self {
+        Self::with_carrier_axis(p, q, side, &unit(q[TH0]))
+    }
+
+    /// Forward kinematics of one arm, given the carrier's axis `unit(th0)` (shared by both
+    /// arms: four sine-cosine pairs per arm, the mount direction and links 1-3).
+    pub fn with_carrier_axis(
+        p: &Params<T>,
+        q: &RobotVector<T>,
+        side: Side,
+        carrier: &Vector2<T>,
+    ) -> Self {
         let j = side.first_joint();
         let l = side.first_link();
         let mount = match side {
@@ -123,15 +150,32 @@ impl<T: Real> ArmFrame<T> {
         let a1 = a0 + q[j];
         let a2 = a1 + q[j + 1];
         let a3 = a2 + q[j + 2];
+        let axis = [*carrier, unit(a1), unit(a2), unit(a3)];
         let o0 = Vector2::new(q[0], q[1]);
         let p1 = o0 + unit(a0 + mount) * p.mount_radius;
-        let p2 = p1 + unit(a1) * p.links[l].length;
-        let p3 = p2 + unit(a2) * p.links[l + 1].length;
-        let p4 = p3 + unit(a3) * p.links[l + 2].length;
+        let p2 = p1 + axis[1] * p.links[l].length;
+        let p3 = p2 + axis[2] * p.links[l + 1].length;
+        let p4 = p3 + axis[3] * p.links[l + 2].length;
         Self {
             side,
             angle: [a0, a1, a2, a3],
+            axis,
             pivot: [o0, p1, p2, p3, p4],
+        }
+    }
+
+    /// The same arm seen from the carrier frame (origin O0, x along the carrier's x0 axis):
+    /// the forward kinematics of `q` with `x0 = y0 = th0 = 0`, by rotating this frame
+    /// instead of re-evaluating it.
+    pub fn in_carrier_frame(&self) -> Self {
+        let u0 = self.axis[0];
+        let o0 = self.pivot[0];
+        let a0 = self.angle[0];
+        Self {
+            side: self.side,
+            angle: self.angle.map(|a| a - a0),
+            axis: self.axis.map(|u| unrotate_by(&u0, &u)),
+            pivot: self.pivot.map(|p| unrotate_by(&u0, &(p - o0))),
         }
     }
 
@@ -144,7 +188,7 @@ impl<T: Real> ArmFrame<T> {
     /// pivot in the body's own frame.
     pub fn point(&self, k: usize, offset: &Vector2<T>) -> Vector2<T> {
         let k = k.min(3);
-        self.pivot[k] + rotate(self.angle[k], offset)
+        self.pivot[k] + rotate_by(&self.axis[k], offset)
     }
 
     /// Jacobian of the world point `r` fixed in body `k` with respect to `q` (2x9).
@@ -187,6 +231,36 @@ impl<T: Real> ArmFrame<T> {
             a -= (next - self.pivot[i]) * (rates[i] * rates[i]);
         }
         a
+    }
+}
+
+/// Both arms at one configuration with every rotation evaluated once: nine sine-cosine
+/// pairs (the carrier, each arm's mount direction and its three links). The target's
+/// rotation is that of link 3 (the lock), so it needs none of its own.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics<T: Real> {
+    /// Links 1-3.
+    pub left: ArmFrame<T>,
+    /// Links 4-6.
+    pub right: ArmFrame<T>,
+}
+
+impl<T: Real> Kinematics<T> {
+    /// Forward kinematics of both arms.
+    pub fn new(p: &Params<T>, q: &RobotVector<T>) -> Self {
+        let carrier = unit(q[TH0]);
+        Self {
+            left: ArmFrame::with_carrier_axis(p, q, Side::Left, &carrier),
+            right: ArmFrame::with_carrier_axis(p, q, Side::Right, &carrier),
+        }
+    }
+
+    /// The frame of one arm.
+    pub fn arm(&self, side: Side) -> &ArmFrame<T> {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
     }
 }
 

@@ -6,11 +6,11 @@
 //! null space of `G^T` and drops out). `x0, y0` are cyclic and unactuated, so a Schur
 //! complement eliminates them (Eq. 13): `Mc qc'' + bc = B tau` on `qc = [th0, th1, th2, th3]`.
 
-use nalgebra::{Matrix2, Matrix4, SMatrix, Vector4, Vector6};
+use nalgebra::{Matrix2, Matrix4, Matrix6, SMatrix, Vector4, Vector6};
 
-use super::closure::{velocity_map, IndependentVector, ModelError, VelocityMap};
-use super::dynamics::free_floating;
-use super::kinematics::{block, segment, RobotVector};
+use super::closure::{check_finite, velocity_map_of, IndependentVector, ModelError, VelocityMap};
+use super::dynamics::add_outer;
+use super::kinematics::{arm_rates, block, perp, segment, Kinematics, RobotVector, Side, TH0};
 use super::params::Params;
 use crate::real::Real;
 
@@ -36,6 +36,8 @@ pub struct ReducedModel<T: Real> {
     pub actuation: SMatrix<T, 4, 7>,
     /// The velocity map the model was built from.
     pub map: VelocityMap<T>,
+    /// The kinematics of the configuration (reused by the task space).
+    pub kinematics: Kinematics<T>,
 }
 
 /// Builds the reduced model at the measured state (`qd` supplies `qL'`; the right-arm and
@@ -45,21 +47,12 @@ pub fn reduced_model<T: Real>(
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
 ) -> Result<ReducedModel<T>, ModelError> {
-    super::closure::check_finite(qd)?;
+    check_finite(q)?;
+    check_finite(qd)?;
     let qld: IndependentVector<T> = segment(qd, 0);
-    let map = velocity_map(p, q, &qld)?;
-    let qd_full: RobotVector<T> = segment(&map.zd, 0);
-    let ff = free_floating(p, q, &qd_full);
-    let gr = map.g.fixed_rows::<9>(0);
-    let gt = map.g.fixed_rows::<3>(9);
-    let mt = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
-        p.target_mass,
-        p.target_mass,
-        p.target_inertia,
-    ));
-    let mh = gr.transpose() * ff.mass * gr + gt.transpose() * mt * gt;
-    let bh = gr.transpose() * (ff.mass * map.bias.fixed_rows::<9>(0) + ff.bias)
-        + gt.transpose() * (mt * map.bias.fixed_rows::<3>(9));
+    let kinematics = Kinematics::new(p, q);
+    let map = velocity_map_of(p, &kinematics, &qld)?;
+    let (mh, bh) = projected_dynamics(p, &kinematics, &map);
     // tau = [tau0, tau1..tau6] acts on q[2..9].
     let ah: SMatrix<T, 6, 7> = map.g.fixed_rows::<7>(2).transpose();
 
@@ -76,7 +69,97 @@ pub fn reduced_model<T: Real>(
         bc,
         actuation,
         map,
+        kinematics,
     })
+}
+
+/// Row `r` of the 12x6 `G` as a column vector (panic-free, see [`block`]).
+#[inline]
+fn row<T: Real>(g: &SMatrix<T, 12, 6>, r: usize) -> Vector6<T> {
+    block::<T, 1, 6, 12, 6>(g, r, 0).transpose()
+}
+
+/// `Mh = G^T Mz G` and `bh = G^T (Mz G' qL' + hz)` (Eq. 12), body by body: for each body
+/// the rows `Jv_b G` (2x6) and `Jw_b G` (1x6) of its velocity in terms of `qL'`, then
+///
+///     Mh = sum_b m_b (Jv_b G)^T (Jv_b G) + I_b (Jw_b G)^T (Jw_b G)
+///     bh = sum_b m_b (Jv_b G)^T a_b + I_b (Jw_b G)^T alpha_b
+///
+/// with `a_b = Jv_b (G' qL') + Jv_b' q'` and `alpha_b = Jw_b (G' qL')` the body's
+/// accelerations at `qL'' = 0`. The same sums as projecting the free-floating `M` and
+/// `C q'` of [`super::dynamics::free_floating`] (Eq. 1), without forming the 9x9 matrix:
+/// the carrier and the left arm move with `qL` alone (`G` is the identity on them), a
+/// right-arm body through `G_R` on the joints up to its own, the target through `Jt`.
+fn projected_dynamics<T: Real>(
+    p: &Params<T>,
+    kin: &Kinematics<T>,
+    map: &VelocityMap<T>,
+) -> (Matrix6<T>, Vector6<T>) {
+    let mut mh = Matrix6::zeros();
+    let mut bh = Vector6::zeros();
+    // Carrier: its centroid is (x0, y0), its angle th0, all three in qL.
+    mh[(0, 0)] = p.carrier_mass;
+    mh[(1, 1)] = p.carrier_mass;
+    mh[(TH0, TH0)] = p.carrier_inertia;
+    let qd: RobotVector<T> = segment(&map.zd, 0);
+    // Rows of G_R (right joints) and G' qL' on them.
+    let g_right: [Vector6<T>; 3] = core::array::from_fn(|r| row(&map.g, 6 + r));
+    let bias_right: [T; 3] =
+        core::array::from_fn(|r| map.bias.get(6 + r).copied().unwrap_or_else(T::zero));
+    for side in [Side::Left, Side::Right] {
+        let frame = kin.arm(side);
+        let rates = arm_rates(&qd, side);
+        for k in 1..=3 {
+            let li = side.first_link() + k - 1;
+            let link = &p.links[li];
+            let r = frame.point(k, &p.com_offset(li));
+            let (mut vx, mut vy, mut w) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+            vx[0] = T::one();
+            vy[1] = T::one();
+            let mut a = frame.point_bias(&rates, k, &r);
+            let mut alpha = T::zero();
+            // `get`/`get_mut`: the indices are computed; checked indexing would keep a panic.
+            for (i, pivot) in frame.pivot.iter().take(k + 1).enumerate() {
+                let lever = perp(&(r - pivot));
+                match (
+                    side,
+                    i.checked_sub(1)
+                        .and_then(|j| g_right.get(j).zip(bias_right.get(j))),
+                ) {
+                    // Right joint i - 1 moves as row i - 1 of G_R, plus its bias.
+                    (Side::Right, Some((gi, b))) => {
+                        vx += gi * lever.x;
+                        vy += gi * lever.y;
+                        w += gi;
+                        a += lever * *b;
+                        alpha += *b;
+                    }
+                    // th0 (the carrier) and the left joints are independent coordinates.
+                    _ => {
+                        let col = TH0 + i;
+                        for (v, x) in [(&mut vx, lever.x), (&mut vy, lever.y), (&mut w, T::one())] {
+                            if let Some(e) = v.get_mut(col) {
+                                *e = x;
+                            }
+                        }
+                    }
+                }
+            }
+            add_outer(&mut mh, link.mass, &vx);
+            add_outer(&mut mh, link.mass, &vy);
+            add_outer(&mut mh, link.inertia, &w);
+            bh += (vx * a.x + vy * a.y) * link.mass + w * (alpha * link.inertia);
+        }
+    }
+    // Target: Mt = diag(mt, mt, It) on the rows Jt of G.
+    let masses = [p.target_mass, p.target_mass, p.target_inertia];
+    for (i, m) in masses.into_iter().enumerate() {
+        let jt = row(&map.g, 9 + i);
+        add_outer(&mut mh, m, &jt);
+        bh += jt * (m * map.bias.get(9 + i).copied().unwrap_or_else(T::zero));
+    }
+    mh.fill_upper_triangle_with_lower_triangle();
+    (mh, bh)
 }
 
 impl<T: Real> ReducedModel<T> {

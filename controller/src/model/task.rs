@@ -5,7 +5,7 @@
 //! `X' = JBt qc'`, `MX = JBt^-T Mc JBt^-1`, and the bias
 //! `CX X' = JBt^-T (bc - Mc JBt^-1 JBt' qc')`, so that `MX X'' + CX X' = JBt^-T tauc`.
 
-use nalgebra::{Matrix4, Vector2, Vector4};
+use nalgebra::{Matrix3, Matrix4, Vector2, Vector4};
 
 use super::closure::ModelError;
 use super::kinematics::{arm_rates, block, segment, ArmFrame, RobotVector, Side};
@@ -46,7 +46,16 @@ pub fn task_jacobian<T: Real>(
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
 ) -> (Matrix4<T>, TaskVector<T>) {
-    let arm = carrier_frame_arm(p, q);
+    let (j, bias, _) = jacobian_of(p, &carrier_frame_arm(p, q), qd);
+    (j, bias)
+}
+
+/// `JBt`, `JBt' qc'` and the plug tip, from the left arm in the carrier frame.
+fn jacobian_of<T: Real>(
+    p: &Params<T>,
+    arm: &ArmFrame<T>,
+    qd: &RobotVector<T>,
+) -> (Matrix4<T>, TaskVector<T>, Vector2<T>) {
     let tip = arm.point(3, &tip_offset(p));
     let jp = arm.point_jacobian(3, &tip);
     let mut rel_qd = *qd;
@@ -71,7 +80,7 @@ pub fn task_jacobian<T: Real>(
         o,
         o,
     );
-    (j, Vector4::new(z, a.x, a.y, z))
+    (j, Vector4::new(z, a.x, a.y, z), tip)
 }
 
 /// Task-space model at one state.
@@ -93,31 +102,37 @@ pub struct TaskModel<T: Real> {
     pub bias: TaskVector<T>,
 }
 
-/// Maps the reduced model to task space.
+/// Maps the reduced model to task space. `q`, `qd`: the state `reduced` was built at (its
+/// kinematics are reused: the carrier-frame arm is the world-frame one rotated by `-th0`).
+///
+/// `JBt = diag(1, J3)` (`X1 = th0`, and the tip and `thBt` in the carrier frame do not
+/// depend on `th0`), so `JBt^-1 = diag(1, J3^-1)`, a 3x3 inverse; `Mc JBt^-1` is formed
+/// once for both `MX` and `CX X'`.
 pub fn task_model<T: Real>(
     p: &Params<T>,
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
     reduced: &ReducedModel<T>,
 ) -> Result<TaskModel<T>, ModelError> {
-    let (jacobian, jacobian_bias) = task_jacobian(p, q, qd);
-    // det JBt is that of its lower-right 3x3 block (the first row is e1): a closed formula,
-    // where a 4x4 determinant would go through LU.
-    let sin2 = block::<T, 3, 3, 4, 4>(&jacobian, 1, 1).determinant()
-        / (p.links[0].length * p.links[1].length);
+    let arm = reduced.kinematics.left.in_carrier_frame();
+    let (jacobian, jacobian_bias, tip) = jacobian_of(p, &arm, qd);
+    let j3: Matrix3<T> = block(&jacobian, 1, 1);
+    let sin2 = j3.determinant() / (p.links[0].length * p.links[1].length);
     if !(sin2.abs() > c::<T>(TASK_SINGULAR_SIN)) {
         return Err(ModelError::Singular);
     }
-    let jacobian_inv = jacobian.try_inverse().ok_or(ModelError::Singular)?;
-    let jinv_t = jacobian_inv.transpose();
+    let j3_inv = j3.try_inverse().ok_or(ModelError::Singular)?;
+    let mut jacobian_inv = Matrix4::identity();
+    jacobian_inv.fixed_view_mut::<3, 3>(1, 1).copy_from(&j3_inv);
+    let mc_jinv = reduced.mc * jacobian_inv;
     let qcd: ReducedVector<T> = segment(qd, 2);
     Ok(TaskModel {
-        x: task_vector(p, q),
+        x: Vector4::new(q[2], tip.x, tip.y, q[3] + q[4] + q[5]),
         xd: jacobian * qcd,
         jacobian,
         jacobian_inv,
         jacobian_bias,
-        mass: jinv_t * reduced.mc * jacobian_inv,
-        bias: jinv_t * (reduced.bc - reduced.mc * jacobian_inv * jacobian_bias),
+        mass: jacobian_inv.tr_mul(&mc_jinv),
+        bias: jacobian_inv.tr_mul(&(reduced.bc - mc_jinv * jacobian_bias)),
     })
 }

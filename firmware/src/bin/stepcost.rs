@@ -136,7 +136,9 @@ fn measured_step(c: &mut Controller<S>, s: &Sensors<S>, overhead: u32) -> Measur
     let s = core::hint::black_box(s);
     core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
     let t0 = clock::ticks();
+    firmware::stepcost_profile_begin();
     let out = c.step(s);
+    firmware::stepcost_profile_end();
     let t1 = clock::ticks();
     core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
     let out = core::hint::black_box(out);
