@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# Cargo runner: runs an ELF on QEMU mps2-an386 and decodes its defmt log.
+# Cargo runner: runs an ELF on QEMU mps2-an386 (Cortex-M4F) and decodes its defmt log.
+#   QEMU_MACHINE / QEMU_CPU   other board and core, e.g. mps2-an500 / cortex-m7 (the M7
+#                             build: same memory map, FPv5-D16 double-precision FPU)
+#   QEMU_PLUGIN               a TCG plugin and its arguments (tools/insn-profile)
 #   -icount shift=0   one guest instruction = 1 ns of virtual time (SysTick: 1 tick per 40)
 #   semihosting       carries the defmt bytes (stdout) and the exit status
 # UART0 goes to TCP port ${FIRMWARE_UART_PORT} when set (the PIL host connects there),
@@ -13,7 +16,10 @@ else
   serial=(-serial null)
 fi
 set +e
-qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
+plugin=()
+[ -n "${QEMU_PLUGIN:-}" ] && plugin=(-plugin "$QEMU_PLUGIN")
+qemu-system-arm -cpu "${QEMU_CPU:-cortex-m4}" -machine "${QEMU_MACHINE:-mps2-an386}" \
+  -display none -monitor none "${plugin[@]}" \
   "${serial[@]}" -icount shift=0 -semihosting-config enable=on,target=native \
   -kernel "$elf" "$@" | defmt-print -e "$elf" --log-format "{L} {s}"
 status=${PIPESTATUS[0]}

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Writes target/stepcost/summary.json from the outputs of .ci/firmware.sh.
+
+    python3 tools/summary.py OUT_DIR SUMMARY.json BUILD...
+
+Per build (m4f-f64, m4f-f32, m7-f64, m7-f32) and law (ppc, pd): instructions per step
+(min / median / max) of every category of the step-cost harness (QEMU -icount shift=0,
+resolution 40 instructions), the worst step, the estimated cycles (low / high: the worst
+step's instructions times the build's cycles per instruction from its executed
+instruction mix, tools/profile.py; null when the profile did not run), the peak stack
+of step() and the flash and static RAM of the ELFs (llvm-size).
+"""
+import json
+import os
+import re
+import sys
+
+CORE = {"m4f": ("cortex-m4", "mps2-an386", 168e6), "m7": ("cortex-m7", "mps2-an500", 480e6)}
+
+
+def sizes(out):
+    res = {}
+    path = os.path.join(out, "size.txt")
+    if not os.path.exists(path):
+        return res
+    for line in open(path):
+        p = line.split()
+        if len(p) >= 6 and p[0].isdigit():
+            res[os.path.basename(p[5])] = {"flash_bytes": int(p[0]) + int(p[1]),
+                                           "static_ram_bytes": int(p[1]) + int(p[2])}
+    return res
+
+
+def main():
+    out, dest, builds = sys.argv[1], sys.argv[2], sys.argv[3:]
+    size = sizes(out)
+    summary = {
+        "method": "QEMU 7.2 system emulation, -icount shift=0 (1 instruction = 1 ns, SysTick "
+                  "at 25 MHz: resolution 40 instructions); cycles = instructions x CPI from "
+                  "the executed instruction mix (tools/insn-profile TCG plugin, tools/profile.py "
+                  "cycle model: Cortex-M4 TRM timings; low: zero wait states; high: flash at "
+                  "168 MHz with 5 wait states)",
+        "period_s": 1e-3,
+        "builds": {},
+    }
+    ok = True
+    for b in builds:
+        family, scalar = b.split("-")
+        cpu, machine, hz = CORE[family]
+        entry = {"core": cpu, "qemu_machine": machine, "scalar": scalar, "clock_hz": hz,
+                 "firmware": size.get(f"firmware-{b}.elf"), "stepcost": size.get(f"stepcost-{b}.elf"),
+                 "laws": {}}
+        prof_path = os.path.join(out, f"profile-{b}.json")
+        cpi = None
+        if os.path.exists(prof_path):
+            prof = json.load(open(prof_path))
+            n = prof["instructions_per_step"]
+            cpi = {"low": prof["cycles_low"] / n, "high": prof["cycles_high"] / n}
+            entry["instruction_mix_per_step"] = prof["classes"]
+            entry["profile_top_functions"] = prof["functions"]
+        entry["cycles_per_instruction"] = cpi
+        txt = os.path.join(out, f"stepcost-{b}.txt")
+        lines = open(txt).read().splitlines() if os.path.exists(txt) else []
+        for line in lines:
+            m = re.search(r"STEPCOST scalar=\S+ law=(\w+) category=(\S+) n=(\d+) min=(\d+) "
+                          r"median=(\d+) max=(\d+) stack=(\d+)(\S*) faults=(\S+) saturated=(\d+)", line)
+            if not m:
+                continue
+            law, cat = m.group(1), m.group(2)
+            lw = entry["laws"].setdefault(law, {"categories": {}, "worst_instructions": 0,
+                                                "peak_stack_bytes": 0})
+            c = {"n": int(m.group(3)), "min": int(m.group(4)), "median": int(m.group(5)),
+                 "max": int(m.group(6)), "stack_bytes": int(m.group(7)),
+                 "faults": m.group(9), "saturated_steps": int(m.group(10))}
+            if cpi:
+                c["cycles_max_low"] = round(c["max"] * cpi["low"])
+                c["cycles_max_high"] = round(c["max"] * cpi["high"])
+            lw["categories"][cat] = c
+            lw["worst_instructions"] = max(lw["worst_instructions"], c["max"])
+            lw["peak_stack_bytes"] = max(lw["peak_stack_bytes"], c["stack_bytes"])
+        for law, lw in entry["laws"].items():
+            w = lw["worst_instructions"]
+            if cpi:
+                lo, hi = w * cpi["low"], w * cpi["high"]
+                lw["estimated_cycles"] = {"low": round(lo), "high": round(hi)}
+                lw["share_of_period"] = {"low": lo / hz / 1e-3, "high": hi / hz / 1e-3}
+            else:
+                lw["estimated_cycles"] = "not evaluated"
+        if not entry["laws"]:
+            ok = False
+        summary["builds"][b] = entry
+    os.makedirs(os.path.dirname(dest) or ".", exist_ok=True)
+    json.dump(summary, open(dest, "w"), indent=1)
+    print(f"wrote {dest}")
+    for b, e in summary["builds"].items():
+        for law, lw in e["laws"].items():
+            print(f"  {b:8s} {law:3s} worst {lw['worst_instructions']:>9,} instructions, "
+                  f"cycles {lw['estimated_cycles']}, stack {lw['peak_stack_bytes']} B")
+    sys.exit(0 if ok else 1)
+
+
+if __name__ == "__main__":
+    main()
