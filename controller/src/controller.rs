@@ -326,23 +326,22 @@ impl<T: Real> Controller<T> {
 
     /// Plausibility of a sensor frame.
     fn check(&self, s: &Sensors<T>) -> Faults {
-        let scalars = [s.t, s.fe];
-        if !s
-            .q
-            .iter()
-            .chain(s.qd.iter())
-            .chain(scalars.iter())
-            .all(|v| v.is_finite())
-        {
-            return Faults::INPUT_NON_FINITE;
-        }
+        // The range test is false for NaN and infinities too (the limits are finite), so a
+        // valid frame needs one comparison per entry; only a refused one is looked at again
+        // to tell non-finite from out of range. Folds with `&`: no branch per entry.
         let l = &self.cfg.input_limits;
-        let within = |v: &T, lim: T| v.abs() <= lim;
-        let ok = s.q[..2].iter().all(|v| within(v, l.position))
-            && s.q[2..].iter().all(|v| within(v, l.angle))
-            && s.qd[..2].iter().all(|v| within(v, l.speed))
-            && s.qd[2..].iter().all(|v| within(v, l.rate))
-            && within(&s.fe, l.force);
+        let within = |v: &[T], lim: T| v.iter().fold(true, |ok, x| ok & (x.abs() <= lim));
+        let ok = within(&s.q[..2], l.position)
+            & within(&s.q[2..], l.angle)
+            & within(&s.qd[..2], l.speed)
+            & within(&s.qd[2..], l.rate)
+            & (s.fe.abs() <= l.force);
+        if !(ok & s.t.is_finite()) {
+            let finite = |a: &[T; 9]| a.iter().fold(true, |ok, v| ok & v.is_finite());
+            if !(finite(&s.q) & finite(&s.qd) & s.t.is_finite() & s.fe.is_finite()) {
+                return Faults::INPUT_NON_FINITE;
+            }
+        }
         let mut f = Faults::NONE;
         if !ok {
             f |= Faults::INPUT_OUT_OF_RANGE;

@@ -70,9 +70,11 @@ pub fn transform<T: Real>(
     e: T,
     e_d: T,
 ) -> Transformed<T> {
+    // Reciprocals once: a divide is 14 cycles on the M4F's FPU, a multiply 1.
     let half = c::<T>(0.5);
     let mu = perf.mu;
-    let nu = e / mu;
+    let inv_mu = T::one() / mu;
+    let nu = e * inv_mu;
     let margin = ((kappa_hi - nu) / kappa_hi).min((kappa_lo + nu) / kappa_lo);
     let (lo, hi) = (-kappa_lo * edge, kappa_hi * edge);
     // `!(nu >= lo)` also catches NaN, which is then clamped too.
@@ -86,11 +88,14 @@ pub fn transform<T: Real>(
     };
     let a = kappa_lo + nu_c;
     let b = kappa_hi - nu_c;
-    let e_delta = half * (a / b).ln();
-    let xi = half / mu * (T::one() / a + T::one() / b);
-    let r = e_d - e * perf.mu_d / mu;
-    let nu_d = r / mu;
-    let xi_d = -perf.mu_d / mu * xi + half / mu * (T::one() / (b * b) - T::one() / (a * a)) * nu_d;
+    let (inv_a, inv_b) = (T::one() / a, T::one() / b);
+    let e_delta = half * (a * inv_b).ln();
+    let half_mu = half * inv_mu;
+    let xi = half_mu * (inv_a + inv_b);
+    let mu_d_mu = perf.mu_d * inv_mu;
+    let r = e_d - e * mu_d_mu;
+    let nu_d = r * inv_mu;
+    let xi_d = -mu_d_mu * xi + half_mu * (inv_b * inv_b - inv_a * inv_a) * nu_d;
     let e_delta_d = xi * r;
     Transformed {
         nu,

@@ -20,10 +20,12 @@ pub fn ppc_error_acceleration<T: Real>(
     e_d: &[T; 4],
     rho: &[T; 4],
 ) -> [T; 4] {
-    let (mu, mu_d, mu_dd) = (perf.mu, perf.mu_d, perf.mu_dd);
+    // mu'/mu and mu''/mu once (a divide costs 14 multiplies on the M4F).
+    let inv_mu = T::one() / perf.mu;
+    let (g1, g2) = (perf.mu_d * inv_mu, perf.mu_dd * inv_mu);
     core::array::from_fn(|i| {
         let t = &tr[i];
-        let feed = e_d[i] * mu_d / mu + e[i] * mu_dd / mu - e[i] * mu_d * mu_d / (mu * mu);
+        let feed = e_d[i] * g1 + e[i] * g2 - e[i] * g1 * g1;
         feed - ((cfg.slope[i] * t.xi + t.xi_d) * t.r + cfg.k[i] * t.s + rho[i]) / t.xi
     })
 }

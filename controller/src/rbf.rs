@@ -27,10 +27,10 @@ pub fn activations<T: Real>(cfg: &RbfConfig<T>, y: &[T; INPUTS]) -> [T; NEURONS]
         sq += *v * *v;
     }
     let n = c::<T>(INPUTS as f64);
-    let denom = c::<T>(2.0) * cfg.width * cfg.width;
+    let scale = -T::one() / (c::<T>(2.0) * cfg.width * cfg.width);
     cfg.centres.map(|cj| {
         let d2 = (sq - c::<T>(2.0) * cj * sum + n * cj * cj).max(T::zero());
-        (-d2 / denom).exp()
+        (d2 * scale).exp()
     })
 }
 

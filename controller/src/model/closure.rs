@@ -8,7 +8,7 @@
 
 use core::f64::consts::PI;
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{ArrayStorage, Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::kinematics::{
     angular_jacobian, arm_rates, perp, rotate_by, segment, target_point, target_point_bias,
@@ -230,15 +230,17 @@ pub fn velocity_map_of<T: Real>(
     // Target rows `Jt`: the centre is dL beyond the end of link 3, the angle that of link 3.
     let centre = left.point(3, &Vector2::new(p.links[2].length + p.grip_left, z));
     let qt = Vector3::new(centre.x, centre.y, left.angle[3]);
-    let mut jt = SMatrix::<T, 3, 6>::zeros();
-    jt[(0, 0)] = o;
-    jt[(1, 1)] = o;
-    for (mut col, pivot) in jt.column_iter_mut().skip(2).zip(left.pivot.iter()) {
-        let lever = perp(&(centre - pivot));
-        col[0] = lever.x;
-        col[1] = lever.y;
-        col[2] = o;
-    }
+    // Built column by column (no zero fill first): x0, y0, then th0..th3 as levers.
+    let lever_t = |i: usize| perp(&(centre - left.pivot[i.min(4)]));
+    let (c0, c1, c2, c3) = (lever_t(0), lever_t(1), lever_t(2), lever_t(3));
+    let jt = SMatrix::<T, 3, 6>::from_array_storage(ArrayStorage([
+        [o, z, z],
+        [z, o, z],
+        [c0.x, c0.y, o],
+        [c1.x, c1.y, o],
+        [c2.x, c2.y, o],
+        [c3.x, c3.y, o],
+    ]));
 
     // Right rows: `J_Rth` (3x3, columns th4..th6 of the end-effector and link 6's angle).
     let ee = right.end_effector();
@@ -268,10 +270,34 @@ pub fn velocity_map_of<T: Real>(
     rhs[(2, 2)] -= o;
     let g_right = j_theta_inv * rhs;
 
-    let mut g = SMatrix::<T, 12, 6>::zeros();
-    g.fixed_view_mut::<6, 6>(0, 0).fill_with_identity();
-    g.fixed_view_mut::<3, 6>(6, 0).copy_from(&g_right);
-    g.fixed_view_mut::<3, 6>(9, 0).copy_from(&jt);
+    // G = [I6; G_R; Jt], column by column.
+    let col = |c: usize| -> [T; 12] {
+        let gr = |r: usize| g_right.get((r, c)).copied().unwrap_or(z);
+        let t = |r: usize| jt.get((r, c)).copied().unwrap_or(z);
+        let e = |r: usize| if r == c { o } else { z };
+        [
+            e(0),
+            e(1),
+            e(2),
+            e(3),
+            e(4),
+            e(5),
+            gr(0),
+            gr(1),
+            gr(2),
+            t(0),
+            t(1),
+            t(2),
+        ]
+    };
+    let g = SMatrix::<T, 12, 6>::from_array_storage(ArrayStorage([
+        col(0),
+        col(1),
+        col(2),
+        col(3),
+        col(4),
+        col(5),
+    ]));
     let mut zd = ChainVector::zeros();
     zd.fixed_rows_mut::<6>(0).copy_from(qld);
     zd.fixed_rows_mut::<3>(6).copy_from(&(g_right * qld));

@@ -45,8 +45,8 @@ pub struct BodyState<T: Real> {
 
 /// Evaluates `M(q)` and the bias `C(q, q') q'` in one pass over the bodies.
 ///
-/// Accumulated in place, one rank-one update `m Jv_x^T Jv_x` per Jacobian row on the
-/// lower triangle (then mirrored): no 9x9 temporaries. The controller's step does not form
+/// Accumulated in place, one update `m Jv^T Jv + I Jw^T Jw` per body on the lower
+/// triangle (then mirrored): no 9x9 temporaries. The controller's step does not form
 /// `M` at all (it projects body by body, `reduced::reduced_model`); this is the plant's
 /// and the tests' free-floating model.
 pub fn free_floating<T: Real>(
@@ -70,9 +70,7 @@ pub fn free_floating<T: Real>(
             let jv = frame.point_jacobian(k, &r);
             let jw = angular_jacobian::<T>(side, k).transpose();
             let (vx, vy) = (jv.row(0).transpose(), jv.row(1).transpose());
-            add_outer(&mut mass, link.mass, &vx);
-            add_outer(&mut mass, link.mass, &vy);
-            add_outer(&mut mass, link.inertia, &jw);
+            add_body(&mut mass, link.mass, &vx, &vy, link.inertia, &jw);
             let a = frame.point_bias(&rates, k, &r);
             bias += (vx * a.x + vy * a.y) * link.mass;
         }
@@ -81,18 +79,23 @@ pub fn free_floating<T: Real>(
     FreeFloating { mass, bias }
 }
 
-/// `m += alpha v v^T` on the lower triangle (mirrored once when the sum is complete).
+/// `m += a (x x^T + y y^T) + b w w^T` on the lower triangle (mirrored once when the sum
+/// is complete): one planar body's contribution, `m Jv^T Jv + I Jw^T Jw`, from its two
+/// linear rows `x`, `y` and its angular row `w`, in one pass over the entries.
 #[inline]
-pub(crate) fn add_outer<T: Real, const N: usize>(
+pub(crate) fn add_body<T: Real, const N: usize>(
     m: &mut SMatrix<T, N, N>,
-    alpha: T,
-    v: &SVector<T, N>,
+    a: T,
+    x: &SVector<T, N>,
+    y: &SVector<T, N>,
+    b: T,
+    w: &SVector<T, N>,
 ) {
     // Constant trip counts with `i, j < N` from the ranges: unrolled, no bounds checks left.
     for j in 0..N {
-        let s = alpha * v[j];
+        let (xj, yj, wj) = (a * x[j], a * y[j], b * w[j]);
         for i in j..N {
-            m[(i, j)] += s * v[i];
+            m[(i, j)] += x[i] * xj + y[i] * yj + w[i] * wj;
         }
     }
 }

@@ -9,7 +9,7 @@
 use nalgebra::{Matrix2, Matrix4, Matrix6, SMatrix, Vector4, Vector6};
 
 use super::closure::{check_finite, velocity_map_of, IndependentVector, ModelError, VelocityMap};
-use super::dynamics::add_outer;
+use super::dynamics::add_body;
 use super::kinematics::{arm_rates, block, perp, segment, Kinematics, RobotVector, Side, TH0};
 use super::params::Params;
 use crate::real::Real;
@@ -145,19 +145,15 @@ fn projected_dynamics<T: Real>(
                     }
                 }
             }
-            add_outer(&mut mh, link.mass, &vx);
-            add_outer(&mut mh, link.mass, &vy);
-            add_outer(&mut mh, link.inertia, &w);
+            add_body(&mut mh, link.mass, &vx, &vy, link.inertia, &w);
             bh += (vx * a.x + vy * a.y) * link.mass + w * (alpha * link.inertia);
         }
     }
     // Target: Mt = diag(mt, mt, It) on the rows Jt of G.
-    let masses = [p.target_mass, p.target_mass, p.target_inertia];
-    for (i, m) in masses.into_iter().enumerate() {
-        let jt = row(&map.g, 9 + i);
-        add_outer(&mut mh, m, &jt);
-        bh += jt * (m * map.bias.get(9 + i).copied().unwrap_or_else(T::zero));
-    }
+    let (tx, ty, tw) = (row(&map.g, 9), row(&map.g, 10), row(&map.g, 11));
+    add_body(&mut mh, p.target_mass, &tx, &ty, p.target_inertia, &tw);
+    let at = |i: usize| map.bias.get(i).copied().unwrap_or_else(T::zero);
+    bh += (tx * at(9) + ty * at(10)) * p.target_mass + tw * (at(11) * p.target_inertia);
     mh.fill_upper_triangle_with_lower_triangle();
     (mh, bh)
 }
