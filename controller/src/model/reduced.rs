@@ -82,8 +82,10 @@ fn row<T: Real>(g: &SMatrix<T, 12, 6>, r: usize) -> Vector6<T> {
 /// `Mh = G^T Mz G` and `bh = G^T (Mz G' qL' + hz)` (Eq. 12), body by body: for each body
 /// the rows `Jv_b G` (2x6) and `Jw_b G` (1x6) of its velocity in terms of `qL'`, then
 ///
-///     Mh = sum_b m_b (Jv_b G)^T (Jv_b G) + I_b (Jw_b G)^T (Jw_b G)
-///     bh = sum_b m_b (Jv_b G)^T a_b + I_b (Jw_b G)^T alpha_b
+/// ```text
+/// Mh = sum_b m_b (Jv_b G)^T (Jv_b G) + I_b (Jw_b G)^T (Jw_b G)
+/// bh = sum_b m_b (Jv_b G)^T a_b + I_b (Jw_b G)^T alpha_b
+/// ```
 ///
 /// with `a_b = Jv_b (G' qL') + Jv_b' q'` and `alpha_b = Jw_b (G' qL')` the body's
 /// accelerations at `qL'' = 0`. The same sums as projecting the free-floating `M` and
