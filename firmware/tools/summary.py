@@ -15,6 +15,14 @@ import os
 import re
 import sys
 
+# Issue 10's budgets (worst step over both laws and every category). Instructions and stack
+# fail CI when exceeded; the estimated cycles are reported against their budget (a model
+# with bounds, not a measurement: a warning, not a failure).
+BUDGETS = {
+    "m4f-f32": {"instructions": 14_000, "stack_bytes": 2_048, "cycles_high": 16_800},
+    "m7-f64": {"instructions": 24_000, "stack_bytes": 4_096},
+}
+
 CORE = {"m4f": ("cortex-m4", "mps2-an386", 168e6), "m7": ("cortex-m7", "mps2-an500", 480e6)}
 
 
@@ -89,6 +97,7 @@ def main():
         if not entry["laws"]:
             ok = False
         summary["builds"][b] = entry
+    summary["budgets"] = BUDGETS
     os.makedirs(os.path.dirname(dest) or ".", exist_ok=True)
     json.dump(summary, open(dest, "w"), indent=1)
     print(f"wrote {dest}")
@@ -96,6 +105,23 @@ def main():
         for law, lw in e["laws"].items():
             print(f"  {b:8s} {law:3s} worst {lw['worst_instructions']:>9,} instructions, "
                   f"cycles {lw['estimated_cycles']}, stack {lw['peak_stack_bytes']} B")
+    for b, budget in BUDGETS.items():
+        e = summary["builds"].get(b)
+        if not e:
+            continue
+        for law, lw in e["laws"].items():
+            checks = [("instructions", lw["worst_instructions"], True),
+                      ("stack_bytes", lw["peak_stack_bytes"], True)]
+            if isinstance(lw["estimated_cycles"], dict):
+                checks.append(("cycles_high", lw["estimated_cycles"]["high"], False))
+            for what, value, hard in checks:
+                if what not in budget:
+                    continue
+                within = value <= budget[what]
+                verdict = "within" if within else ("OVER (FAIL)" if hard else "OVER (warning)")
+                print(f"  budget {b} {law} {what}: {value:,} <= {budget[what]:,}: {verdict}")
+                if hard and not within:
+                    ok = False
     sys.exit(0 if ok else 1)
 
 
