@@ -136,3 +136,78 @@ pub fn task_model<T: Real>(
         bias: jacobian_inv.tr_mul(&(reduced.bc - mc_jinv * jacobian_bias)),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::closure::{close_from_left, Elbow};
+    use crate::model::reduced::reduced_model;
+
+    /// `|a - b| / |b|` (Frobenius), `a` from the f32 model.
+    fn rel<const R: usize, const C: usize>(
+        a: &nalgebra::SMatrix<f32, R, C>,
+        b: &nalgebra::SMatrix<f64, R, C>,
+    ) -> f64 {
+        (a.map(f64::from) - b).norm() / b.norm()
+    }
+
+    /// The single-precision model (the M4F build) against the same model in f64, over
+    /// closed states around the capture configuration and velocities up to 0.3 m/s, rad/s:
+    /// the f32 rounding of the whole chain (kinematics, `sincosf`, projection, Schur
+    /// complement, task space) stays at the stated relative level (docs/PERFORMANCE.md).
+    #[test]
+    fn single_precision_model_agrees_with_double_precision() {
+        let p64 = Params::<f64>::paper();
+        let p32 = Params::<f32>::paper();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let (mut worst_mass, mut worst_bias, mut worst_b, mut worst_x) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let mut n = 0;
+        while n < 500 {
+            let mut q = crate::mission::paper_capture_configuration();
+            q[0] += next(-1.0, 1.0);
+            q[1] += next(-1.0, 1.0);
+            for i in 2..6 {
+                q[i] += next(-0.3, 0.3);
+            }
+            let Ok((q, _)) = close_from_left(&p64, &q, Elbow::Positive) else {
+                continue;
+            };
+            let mut qd = RobotVector::<f64>::zeros();
+            for i in 0..6 {
+                qd[i] = next(-0.3, 0.3);
+            }
+            let (Ok(r64), Ok(r32)) = (
+                reduced_model(&p64, &q, &qd),
+                reduced_model(&p32, &q.map(|v| v as f32), &qd.map(|v| v as f32)),
+            ) else {
+                continue;
+            };
+            let qd64: RobotVector<f64> = segment(&r64.map.zd, 0);
+            let qd32 = qd64.map(|v| v as f32);
+            let (Ok(t64), Ok(t32)) = (
+                task_model(&p64, &q, &qd64, &r64),
+                task_model(&p32, &q.map(|v| v as f32), &qd32, &r32),
+            ) else {
+                continue;
+            };
+            worst_mass = worst_mass.max(rel(&t32.mass, &t64.mass));
+            worst_bias = worst_bias.max(rel(&t32.bias, &t64.bias));
+            worst_b = worst_b.max(rel(&r32.actuation, &r64.actuation));
+            worst_x = worst_x.max((t32.x.map(f64::from) - t64.x).amax());
+            n += 1;
+        }
+        assert!(
+            // Measured: 1.6e-6, 1.0e-5, 6.7e-7 relative and 1.1e-6 m (inputs rounded to f32
+            // included); the bounds leave a factor of about three.
+            worst_mass < 5e-6 && worst_bias < 3e-5 && worst_b < 2e-6 && worst_x < 3e-6,
+            "MX {worst_mass:e}, CX X' {worst_bias:e}, B {worst_b:e}, X {worst_x:e}"
+        );
+    }
+}
