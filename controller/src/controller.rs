@@ -237,6 +237,14 @@ struct State<T: Real> {
 }
 
 impl<T: Real> State<T> {
+    fn set_mode(&mut self, mode: Mode) {
+        #[cfg(feature = "defmt")]
+        if mode != self.mode {
+            defmt::info!("controller mode {} -> {}", self.mode, mode);
+        }
+        self.mode = mode;
+    }
+
     fn new(cfg: &Config<T>) -> Self {
         Self {
             mode: Mode::Standby,
@@ -266,6 +274,14 @@ impl<T: Real> State<T> {
 pub struct Controller<T: Real> {
     cfg: Config<T>,
     st: State<T>,
+}
+
+/// The fault a model error raises.
+fn model_fault(e: ModelError) -> Faults {
+    match e {
+        ModelError::NonFinite => Faults::INPUT_NON_FINITE,
+        _ => Faults::MODEL_SINGULAR,
+    }
 }
 
 fn add<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
@@ -332,11 +348,7 @@ impl<T: Real> Controller<T> {
     }
 
     fn set_mode(&mut self, mode: Mode) {
-        #[cfg(feature = "defmt")]
-        if mode != self.st.mode {
-            defmt::info!("controller mode {} -> {}", self.st.mode, mode);
-        }
-        self.st.mode = mode;
+        self.st.set_mode(mode);
     }
 
     /// Applies a mode command.
@@ -371,23 +383,22 @@ impl<T: Real> Controller<T> {
 
     /// Plausibility of a sensor frame.
     fn check(&self, s: &Sensors<T>) -> Faults {
-        let scalars = [s.t, s.fe];
-        if !s
-            .q
-            .iter()
-            .chain(s.qd.iter())
-            .chain(scalars.iter())
-            .all(|v| v.is_finite())
-        {
-            return Faults::INPUT_NON_FINITE;
-        }
+        // The range test is false for NaN and infinities too (the limits are finite), so a
+        // valid frame needs one comparison per entry; only a refused one is looked at again
+        // to tell non-finite from out of range. Folds with `&`: no branch per entry.
         let l = &self.cfg.input_limits;
-        let within = |v: &T, lim: T| v.abs() <= lim;
-        let ok = s.q[..2].iter().all(|v| within(v, l.position))
-            && s.q[2..].iter().all(|v| within(v, l.angle))
-            && s.qd[..2].iter().all(|v| within(v, l.speed))
-            && s.qd[2..].iter().all(|v| within(v, l.rate))
-            && within(&s.fe, l.force);
+        let within = |v: &[T], lim: T| v.iter().fold(true, |ok, x| ok & (x.abs() <= lim));
+        let ok = within(&s.q[..2], l.position)
+            & within(&s.q[2..], l.angle)
+            & within(&s.qd[..2], l.speed)
+            & within(&s.qd[2..], l.rate)
+            & (s.fe.abs() <= l.force);
+        if !(ok & s.t.is_finite()) {
+            let finite = |a: &[T; 9]| a.iter().fold(true, |ok, v| ok & v.is_finite());
+            if !(finite(&s.q) & finite(&s.qd) & s.t.is_finite() & s.fe.is_finite()) {
+                return Faults::INPUT_NON_FINITE;
+            }
+        }
         let mut f = Faults::NONE;
         if !ok {
             f |= Faults::INPUT_OUT_OF_RANGE;
@@ -458,17 +469,22 @@ impl<T: Real> Controller<T> {
             return self.refuse(input);
         }
         self.st.last_t = Some(s.t);
-        let cfg = self.cfg;
+        let (q, qd) = self.filtered(s);
+        // Borrowed, not copied: the configuration is read-only during a step.
+        let cfg = &self.cfg;
         let reference = reference(&cfg.mission, s.t);
         self.st.stage = reference.stage;
-        let (q, qd) = self.filtered(s);
         let (q, qd) = (RobotVector::from(q), RobotVector::from(qd));
-        let model = reduced_model(&cfg.model, &q, &qd)
-            .and_then(|r| task_model(&cfg.model, &q, &qd, &r).map(|t| (r, t)));
-        let (reduced, task) = match model {
-            Ok(m) => m,
-            Err(ModelError::NonFinite) => return self.refuse(Faults::INPUT_NON_FINITE),
-            Err(_) => return self.refuse(Faults::MODEL_SINGULAR),
+        // The model results stay where they were built; the step reads them by reference.
+        let reduced = reduced_model(&cfg.model, &q, &qd);
+        let reduced = match &reduced {
+            Ok(r) => r,
+            Err(e) => return self.refuse(model_fault(*e)),
+        };
+        let task = task_model(&cfg.model, &q, &qd, reduced);
+        let task = match &task {
+            Ok(t) => t,
+            Err(e) => return self.refuse(model_fault(*e)),
         };
 
         // Contact estimate from the measured penetration and force, and the references
@@ -532,7 +548,7 @@ impl<T: Real> Controller<T> {
             self.st.enabled_at = s.t;
             self.st.enable_requested = false;
             self.st.auto_armed = false;
-            self.set_mode(Mode::Active);
+            self.st.set_mode(Mode::Active);
         }
         let active = self.st.mode == Mode::Active;
         let elapsed = if active { s.t - self.st.enabled_at } else { z };

@@ -6,9 +6,11 @@
 //! plane, so they add no bias). The bias is checked against the Christoffel symbols of
 //! `M(q)` by finite differences in the tests.
 
-use nalgebra::{SMatrix, Vector2};
+use nalgebra::{SMatrix, SVector, Vector2};
 
-use super::kinematics::{angular_jacobian, arm_rates, ArmFrame, RobotVector, Side, TH0};
+use super::kinematics::{
+    angular_jacobian, arm_rates, ArmFrame, Kinematics, RobotVector, Side, TH0,
+};
 use super::params::Params;
 use crate::real::Real;
 
@@ -42,6 +44,11 @@ pub struct BodyState<T: Real> {
 }
 
 /// Evaluates `M(q)` and the bias `C(q, q') q'` in one pass over the bodies.
+///
+/// Accumulated in place, one update `m Jv^T Jv + I Jw^T Jw` per body on the lower
+/// triangle (then mirrored): no 9x9 temporaries. The controller's step does not form
+/// `M` at all (it projects body by body, `reduced::reduced_model`); this is the plant's
+/// and the tests' free-floating model.
 pub fn free_floating<T: Real>(
     p: &Params<T>,
     q: &RobotVector<T>,
@@ -53,19 +60,44 @@ pub fn free_floating<T: Real>(
     mass[(0, 0)] = p.carrier_mass;
     mass[(1, 1)] = p.carrier_mass;
     mass[(TH0, TH0)] = p.carrier_inertia;
+    let kin = Kinematics::new(p, q);
     for side in [Side::Left, Side::Right] {
-        let frame = ArmFrame::new(p, q, side);
+        let frame = kin.arm(side);
         let rates = arm_rates(qd, side);
         for k in 1..=3 {
             let link = &p.links[side.first_link() + k - 1];
             let r = frame.point(k, &p.com_offset(side.first_link() + k - 1));
             let jv = frame.point_jacobian(k, &r);
-            let jw = angular_jacobian::<T>(side, k);
-            mass += jv.transpose() * jv * link.mass + jw.transpose() * jw * link.inertia;
-            bias += jv.transpose() * frame.point_bias(&rates, k, &r) * link.mass;
+            let jw = angular_jacobian::<T>(side, k).transpose();
+            let (vx, vy) = (jv.row(0).transpose(), jv.row(1).transpose());
+            add_body(&mut mass, link.mass, &vx, &vy, link.inertia, &jw);
+            let a = frame.point_bias(&rates, k, &r);
+            bias += (vx * a.x + vy * a.y) * link.mass;
         }
     }
+    mass.fill_upper_triangle_with_lower_triangle();
     FreeFloating { mass, bias }
+}
+
+/// `m += a (x x^T + y y^T) + b w w^T` on the lower triangle (mirrored once when the sum
+/// is complete): one planar body's contribution, `m Jv^T Jv + I Jw^T Jw`, from its two
+/// linear rows `x`, `y` and its angular row `w`, in one pass over the entries.
+#[inline]
+pub(crate) fn add_body<T: Real, const N: usize>(
+    m: &mut SMatrix<T, N, N>,
+    a: T,
+    x: &SVector<T, N>,
+    y: &SVector<T, N>,
+    b: T,
+    w: &SVector<T, N>,
+) {
+    // Constant trip counts with `i, j < N` from the ranges: unrolled, no bounds checks left.
+    for j in 0..N {
+        let (xj, yj, wj) = (a * x[j], a * y[j], b * w[j]);
+        for i in j..N {
+            m[(i, j)] += x[i] * xj + y[i] * yj + w[i] * wj;
+        }
+    }
 }
 
 /// The seven robot bodies (carrier, links 1..6) with their velocities, from the

@@ -5,7 +5,7 @@
 //! `X' = JBt qc'`, `MX = JBt^-T Mc JBt^-1`, and the bias
 //! `CX X' = JBt^-T (bc - Mc JBt^-1 JBt' qc')`, so that `MX X'' + CX X' = JBt^-T tauc`.
 
-use nalgebra::{Matrix4, Vector2, Vector4};
+use nalgebra::{Matrix3, Matrix4, Vector2, Vector4};
 
 use super::closure::ModelError;
 use super::kinematics::{arm_rates, block, segment, ArmFrame, RobotVector, Side};
@@ -46,7 +46,16 @@ pub fn task_jacobian<T: Real>(
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
 ) -> (Matrix4<T>, TaskVector<T>) {
-    let arm = carrier_frame_arm(p, q);
+    let (j, bias, _) = jacobian_of(p, &carrier_frame_arm(p, q), qd);
+    (j, bias)
+}
+
+/// `JBt`, `JBt' qc'` and the plug tip, from the left arm in the carrier frame.
+fn jacobian_of<T: Real>(
+    p: &Params<T>,
+    arm: &ArmFrame<T>,
+    qd: &RobotVector<T>,
+) -> (Matrix4<T>, TaskVector<T>, Vector2<T>) {
     let tip = arm.point(3, &tip_offset(p));
     let jp = arm.point_jacobian(3, &tip);
     let mut rel_qd = *qd;
@@ -71,7 +80,7 @@ pub fn task_jacobian<T: Real>(
         o,
         o,
     );
-    (j, Vector4::new(z, a.x, a.y, z))
+    (j, Vector4::new(z, a.x, a.y, z), tip)
 }
 
 /// Task-space model at one state.
@@ -93,31 +102,112 @@ pub struct TaskModel<T: Real> {
     pub bias: TaskVector<T>,
 }
 
-/// Maps the reduced model to task space.
+/// Maps the reduced model to task space. `q`, `qd`: the state `reduced` was built at (its
+/// kinematics are reused: the carrier-frame arm is the world-frame one rotated by `-th0`).
+///
+/// `JBt = diag(1, J3)` (`X1 = th0`, and the tip and `thBt` in the carrier frame do not
+/// depend on `th0`), so `JBt^-1 = diag(1, J3^-1)`, a 3x3 inverse; `Mc JBt^-1` is formed
+/// once for both `MX` and `CX X'`.
 pub fn task_model<T: Real>(
     p: &Params<T>,
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
     reduced: &ReducedModel<T>,
 ) -> Result<TaskModel<T>, ModelError> {
-    let (jacobian, jacobian_bias) = task_jacobian(p, q, qd);
-    // det JBt is that of its lower-right 3x3 block (the first row is e1): a closed formula,
-    // where a 4x4 determinant would go through LU.
-    let sin2 = block::<T, 3, 3, 4, 4>(&jacobian, 1, 1).determinant()
-        / (p.links[0].length * p.links[1].length);
+    let arm = reduced.kinematics.left.in_carrier_frame();
+    let (jacobian, jacobian_bias, tip) = jacobian_of(p, &arm, qd);
+    let j3: Matrix3<T> = block(&jacobian, 1, 1);
+    let sin2 = j3.determinant() / (p.links[0].length * p.links[1].length);
     if !(sin2.abs() > c::<T>(TASK_SINGULAR_SIN)) {
         return Err(ModelError::Singular);
     }
-    let jacobian_inv = jacobian.try_inverse().ok_or(ModelError::Singular)?;
-    let jinv_t = jacobian_inv.transpose();
+    let j3_inv = j3.try_inverse().ok_or(ModelError::Singular)?;
+    let mut jacobian_inv = Matrix4::identity();
+    jacobian_inv.fixed_view_mut::<3, 3>(1, 1).copy_from(&j3_inv);
+    let mc_jinv = reduced.mc * jacobian_inv;
     let qcd: ReducedVector<T> = segment(qd, 2);
     Ok(TaskModel {
-        x: task_vector(p, q),
+        x: Vector4::new(q[2], tip.x, tip.y, q[3] + q[4] + q[5]),
         xd: jacobian * qcd,
         jacobian,
         jacobian_inv,
         jacobian_bias,
-        mass: jinv_t * reduced.mc * jacobian_inv,
-        bias: jinv_t * (reduced.bc - reduced.mc * jacobian_inv * jacobian_bias),
+        mass: jacobian_inv.tr_mul(&mc_jinv),
+        bias: jacobian_inv.tr_mul(&(reduced.bc - mc_jinv * jacobian_bias)),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::closure::{close_from_left, Elbow};
+    use crate::model::reduced::reduced_model;
+
+    /// `|a - b| / |b|` (Frobenius), `a` from the f32 model.
+    fn rel<const R: usize, const C: usize>(
+        a: &nalgebra::SMatrix<f32, R, C>,
+        b: &nalgebra::SMatrix<f64, R, C>,
+    ) -> f64 {
+        (a.map(f64::from) - b).norm() / b.norm()
+    }
+
+    /// The single-precision model (the M4F build) against the same model in f64, over
+    /// closed states around the capture configuration and velocities up to 0.3 m/s, rad/s:
+    /// the f32 rounding of the whole chain (kinematics, `sincosf`, projection, Schur
+    /// complement, task space) stays at the stated relative level (docs/PERFORMANCE.md).
+    #[test]
+    fn single_precision_model_agrees_with_double_precision() {
+        let p64 = Params::<f64>::paper();
+        let p32 = Params::<f32>::paper();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let (mut worst_mass, mut worst_bias, mut worst_b, mut worst_x) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let mut n = 0;
+        while n < 500 {
+            let mut q = crate::mission::paper_capture_configuration();
+            q[0] += next(-1.0, 1.0);
+            q[1] += next(-1.0, 1.0);
+            for i in 2..6 {
+                q[i] += next(-0.3, 0.3);
+            }
+            let Ok((q, _)) = close_from_left(&p64, &q, Elbow::Positive) else {
+                continue;
+            };
+            let mut qd = RobotVector::<f64>::zeros();
+            for i in 0..6 {
+                qd[i] = next(-0.3, 0.3);
+            }
+            let (Ok(r64), Ok(r32)) = (
+                reduced_model(&p64, &q, &qd),
+                reduced_model(&p32, &q.map(|v| v as f32), &qd.map(|v| v as f32)),
+            ) else {
+                continue;
+            };
+            let qd64: RobotVector<f64> = segment(&r64.map.zd, 0);
+            let qd32 = qd64.map(|v| v as f32);
+            let (Ok(t64), Ok(t32)) = (
+                task_model(&p64, &q, &qd64, &r64),
+                task_model(&p32, &q.map(|v| v as f32), &qd32, &r32),
+            ) else {
+                continue;
+            };
+            worst_mass = worst_mass.max(rel(&t32.mass, &t64.mass));
+            worst_bias = worst_bias.max(rel(&t32.bias, &t64.bias));
+            worst_b = worst_b.max(rel(&r32.actuation, &r64.actuation));
+            worst_x = worst_x.max((t32.x.map(f64::from) - t64.x).amax());
+            n += 1;
+        }
+        assert!(
+            // Measured: 1.6e-6, 1.0e-5, 6.7e-7 relative and 1.1e-6 m (inputs rounded to f32
+            // included); the bounds leave a factor of about three.
+            worst_mass < 5e-6 && worst_bias < 3e-5 && worst_b < 2e-6 && worst_x < 3e-6,
+            "MX {worst_mass:e}, CX X' {worst_bias:e}, B {worst_b:e}, X {worst_x:e}"
+        );
+    }
 }
