@@ -15,7 +15,7 @@ mkdir -p "$out/pil" "$out/inproc"
 elf=firmware/target/pil/thumbv7em-none-eabihf/release/firmware
 cargo build -q -p sim-host --bin sim-host
 sim=target/debug/sim-host
-"$sim" run --quiet --duration "$secs" --out "$out/pil" --link "qemu:$elf" --record-link "$out/pil/link.cap" \
+"$sim" run --quiet --duration "$secs" --out "$out/pil" --link "qemu:$elf" --record-link "$out/link.cap" \
   | grep -v '^stage' | tee "$out/pil.txt"
 "$sim" run --quiet --duration "$secs" --out "$out/inproc" > /dev/null
 grep -q "0 answers flagged WATCHDOG" "$out/pil.txt" || { echo "PIL: the watchdog tripped"; exit 1; }

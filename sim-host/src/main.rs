@@ -130,6 +130,22 @@ impl FlyArgs {
         // Every option checked before anything is flown or written.
         sim_host::link::parse_inject(options.inject.as_deref(), &options.spec, options.paced)
             .map_err(Failure::Input)?;
+        if let Some(record) = &options.record {
+            // The results folder is replaced whole at the end of the run: a capture inside
+            // it would be deleted with the old folder.
+            let absolute = |p: &std::path::Path| {
+                std::env::current_dir()
+                    .map(|d| d.join(p))
+                    .unwrap_or_else(|_| p.to_path_buf())
+            };
+            if absolute(record).starts_with(absolute(&self.out)) {
+                return Err(Failure::Input(format!(
+                    "--record-link {} is inside --out {}: the results folder is replaced whole; record beside it",
+                    record.display(),
+                    self.out.display()
+                )));
+            }
+        }
         if let Some(parent) = options.record.as_ref().and_then(|p| p.parent()) {
             if !parent.as_os_str().is_empty() {
                 std::fs::create_dir_all(parent)

@@ -252,6 +252,16 @@ fn huge_or_invalid_values_are_refused_with_the_key_named() -> R {
             "delay_ms=1e300",
         ),
         (vec!["run", "--duration", "1e9"], "at most 1000000"),
+        (
+            vec![
+                "run",
+                "--link",
+                "loopback",
+                "--record-link",
+                "results/link.cap",
+            ],
+            "inside --out",
+        ),
         (vec!["run", "--duration", "nan"], "duration"),
         (vec!["drift", "--duration", "1e12"], "duration/dt"),
     ] {
