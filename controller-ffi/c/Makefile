@@ -1,0 +1,54 @@
+# C programs on the controller's C ABI (docs/C-API.md). Host:
+#   make LIB=../../target/release/libcontroller_ffi.a          (cargo build -p controller-ffi --release)
+# Cortex-M4F under QEMU mps2-an386 (arm-none-eabi-gcc):
+#   make m4f M4F_LIB=../../target/thumbv7em-none-eabihf/release/libcontroller_ffi.a
+# Every C file is compiled C99 with -Wall -Wextra -Werror -pedantic.
+
+LIB ?= ../../target/release/libcontroller_ffi.a
+M4F_LIB ?= ../../target/thumbv7em-none-eabihf/release/libcontroller_ffi.a
+MISSION ?= ../../firmware/data/mission.bin
+BUILD ?= build
+
+CC ?= cc
+WARN = -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+CFLAGS ?= -O2 -g
+CPPFLAGS += -I../include -I.
+# What the Rust standard library (the host panic runtime) needs from the system: from
+# `cargo rustc -p controller-ffi --crate-type staticlib -- --print native-static-libs`.
+HOST_LIBS = -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
+
+ARM_CC ?= arm-none-eabi-gcc
+ARM_FLAGS = -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -g \
+	-ffreestanding -ffunction-sections -fdata-sections
+
+HOST_BINS = $(BUILD)/dsr_flight_loop $(BUILD)/dsr_node $(BUILD)/dsr_api_test
+
+.PHONY: all host m4f header-check clean
+all: host
+host: $(HOST_BINS)
+
+$(BUILD):
+	mkdir -p $@
+
+$(BUILD)/%: %.c mission.h ../include/dsr_controller.h $(LIB) | $(BUILD)
+	$(CC) $(WARN) $(CFLAGS) $(CPPFLAGS) $< $(LIB) $(HOST_LIBS) -o $@
+
+# The header alone, in C99 and in C++ (cpp_compat), warning-free.
+header-check: | $(BUILD)
+	printf '#include "dsr_controller.h"\nint main(void) { return dsr_version() == DSR_VERSION ? 0 : 1; }\n' > $(BUILD)/header_only.c
+	$(CC) $(WARN) $(CPPFLAGS) -c $(BUILD)/header_only.c -o $(BUILD)/header_only.o
+	c++ -std=c++11 -Wall -Wextra -Werror -pedantic $(CPPFLAGS) -x c++ -c $(BUILD)/header_only.c -o $(BUILD)/header_only_cpp.o
+
+# --- Cortex-M4F ------------------------------------------------------------------------
+m4f: $(BUILD)/m4f-f64.elf $(BUILD)/m4f-f32.elf
+
+$(BUILD)/m4f-mission.o: m4f/mission.S $(MISSION) | $(BUILD)
+	$(ARM_CC) $(ARM_FLAGS) -DMISSION_BIN='"$(abspath $(MISSION))"' -c $< -o $@
+
+$(BUILD)/m4f-%.elf: m4f/main.c m4f/startup.c m4f/link.ld mission.h ../include/dsr_controller.h $(BUILD)/m4f-mission.o $(M4F_LIB) | $(BUILD)
+	$(ARM_CC) $(ARM_FLAGS) $(WARN) $(CPPFLAGS) -DSCALAR_$* -nostdlib -nostartfiles \
+		-T m4f/link.ld -Wl,--gc-sections -Wl,-Map=$(BUILD)/m4f-$*.map \
+		m4f/startup.c m4f/main.c $(BUILD)/m4f-mission.o $(M4F_LIB) -lgcc -o $@
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,130 @@
+/*
+ * dsr_api_test: every status code of the C API provoked from C, through the header as a
+ * C99 integrator compiles it. Exit 0 when every check holds; each failure is printed.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "dsr_controller.h"
+
+static int failures, checks;
+
+#define CHECK(cond)                                                           \
+    do {                                                                      \
+        checks++;                                                             \
+        if (!(cond)) {                                                        \
+            failures++;                                                       \
+            fprintf(stderr, "%s:%d: FAILED: %s\n", __FILE__, __LINE__, #cond); \
+        }                                                                     \
+    } while (0)
+
+static union {
+    double d;
+    unsigned char bytes[16384];
+} storage;
+
+static void valid_sensors(dsr_sensors_f64 *s, double t) {
+    /* The paper's capture configuration (controller::mission), at rest:
+     * [0.3 m, 0.3 m, 10, 120, -60, -60, 60, 60, 60 deg]. */
+    static const double d = 3.14159265358979323846 / 180.0;
+    const double q[9] = {0.3, 0.3, 10 * d, 120 * d, -60 * d, -60 * d, 60 * d, 60 * d, 60 * d};
+    memset(s, 0, sizeof *s);
+    s->t = t;
+    memcpy(s->q, q, sizeof q);
+}
+
+int main(void) {
+    dsr_config cfg;
+    dsr_config_error err;
+    dsr_controller_f64 *c = NULL;
+    dsr_controller_f32 *c32 = NULL;
+    dsr_sensors_f64 s;
+    dsr_output_f64 o;
+    dsr_telemetry_f64 tel;
+    double v;
+    uint16_t key;
+    char name[32];
+    uint32_t counts[DSR_FAULT_COUNT];
+    size_t size = dsr_storage_size_f64(), align = dsr_storage_align_f64();
+
+    CHECK(dsr_version() == DSR_VERSION);
+    CHECK(size <= sizeof storage.bytes && align >= 8);
+
+    /* Configuration: keys and values. */
+    CHECK(dsr_config_init(NULL) == DSR_E_NULL);
+    CHECK(dsr_config_init(&cfg) == DSR_OK && cfg.count == 0);
+    CHECK(dsr_config_set(&cfg, 0x7FFF, 1.0) == DSR_E_UNKNOWN_KEY);
+    CHECK(dsr_config_key_at(0, &key) == DSR_OK);
+    CHECK(dsr_config_key_at(dsr_config_key_count(), &key) == DSR_E_INVALID_ARGUMENT);
+    CHECK(dsr_config_key_name(0x0400, name, sizeof name) == DSR_OK && !strcmp(name, "funnel.mu0"));
+    CHECK(dsr_config_get(&cfg, 0x0400, &v) == DSR_OK && v == 0.5);
+    CHECK(dsr_config_set(&cfg, 0x0400, NAN) == DSR_E_NON_FINITE_VALUE);
+    CHECK(dsr_config_set(&cfg, 0x0400, 0.4) == DSR_OK && cfg.count == 1);
+    CHECK(dsr_config_set(&cfg, 0x0400, 0.45) == DSR_OK && cfg.count == 1);
+    CHECK(dsr_config_get(&cfg, 0x0400, &v) == DSR_OK && v == 0.45);
+    CHECK(dsr_config_init(&cfg) == DSR_OK);
+
+    /* Init: null, misaligned, too small, invalid config (mu0 <= mu_inf). */
+    CHECK(dsr_init_f64(NULL, size, &cfg, &err, &c) == DSR_E_NULL);
+    CHECK(dsr_init_f64(storage.bytes, size, NULL, &err, &c) == DSR_E_NULL);
+    CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, NULL) == DSR_E_NULL);
+    CHECK(dsr_init_f64(storage.bytes + 4, size, &cfg, &err, &c) == DSR_E_MISALIGNED);
+    CHECK(dsr_init_f64(storage.bytes, size - 1, &cfg, &err, &c) == DSR_E_STORAGE_TOO_SMALL);
+    CHECK(dsr_config_set(&cfg, 0x0400, 0.001) == DSR_OK);
+    CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, &c) == DSR_E_INVALID_CONFIG);
+    CHECK(err.reason == DSR_CONFIG_REASON_INCONSISTENT && strstr(err.field, "funnel") != NULL);
+    cfg.struct_size = 4;
+    CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, &c) == DSR_E_STRUCT_SIZE);
+    CHECK(dsr_config_init(&cfg) == DSR_OK);
+
+    /* Not initialised: a zeroed storage is not a controller. */
+    memset(storage.bytes, 0, sizeof storage.bytes);
+    valid_sensors(&s, 0.0);
+    CHECK(dsr_step_f64((dsr_controller_f64 *)(void *)storage.bytes, &s, &o) == DSR_E_NOT_INITIALIZED);
+
+    CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, &c) == DSR_OK && c != NULL);
+    /* An f64 controller is not an f32 one. */
+    {
+        dsr_sensors_f32 s32;
+        dsr_output_f32 o32;
+        memset(&s32, 0, sizeof s32);
+        c32 = (dsr_controller_f32 *)(void *)c;
+        CHECK(dsr_step_f32(c32, &s32, &o32) == DSR_E_NOT_INITIALIZED);
+    }
+
+    /* Step: null arguments, a valid step, NaN, time not advancing. */
+    CHECK(dsr_step_f64(NULL, &s, &o) == DSR_E_NULL);
+    CHECK(dsr_step_f64(c, NULL, &o) == DSR_E_NULL);
+    CHECK(dsr_step_f64(c, &s, NULL) == DSR_E_NULL);
+    CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_STANDBY && o.stage == DSR_STAGE_STABILIZE);
+    valid_sensors(&s, 0.001);
+    s.q[4] = NAN;
+    memset(&o, 0xFF, sizeof o);
+    CHECK(dsr_step_f64(c, &s, &o) == DSR_STEP_INPUT_NON_FINITE);
+    CHECK((o.faults & DSR_FAULT_INPUT_NON_FINITE) && o.torques[0] == 0.0 && o.torques[6] == 0.0);
+    valid_sensors(&s, 0.0);
+    CHECK(dsr_step_f64(c, &s, &o) == DSR_STEP_REFUSED && (o.faults & DSR_FAULT_TIME_NOT_MONOTONIC));
+    CHECK(dsr_fault_counts_f64(c, counts, DSR_FAULT_COUNT) == DSR_OK && counts[0] == 1 && counts[2] == 1);
+
+    /* Telemetry: versioned struct size. */
+    tel.struct_size = 8;
+    CHECK(dsr_get_telemetry_f64(c, &tel) == DSR_E_STRUCT_SIZE);
+    tel.struct_size = sizeof tel;
+    CHECK(dsr_get_telemetry_f64(c, &tel) == DSR_OK && tel.struct_size == DSR_TELEMETRY_F64_V1_SIZE);
+
+    /* Commands and reconfiguration. */
+    CHECK(dsr_command_f64(c, 99) == DSR_E_INVALID_ARGUMENT);
+    CHECK(dsr_command_f64(c, DSR_COMMAND_ENABLE) == DSR_OK);
+    valid_sensors(&s, 1.6); /* past motor_start: Enable takes effect */
+    CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_ACTIVE);
+    CHECK(dsr_reconfigure_f64(c, &cfg, &err) == DSR_E_BUSY);
+    CHECK(dsr_command_f64(c, DSR_COMMAND_DISABLE) == DSR_OK);
+    CHECK(dsr_reconfigure_f64(c, &cfg, &err) == DSR_OK);
+    CHECK(dsr_command_f64(c, DSR_COMMAND_SAFE) == DSR_OK);
+    valid_sensors(&s, 1.7);
+    CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_SAFE && o.torques[3] == 0.0);
+
+    printf("dsr_api_test: %d checks, %d failed\n", checks, failures);
+    return failures ? 1 : 0;
+}
