@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use controller::config_keys;
-use controller_node::{Node, NodeConfig};
 use controller::{Config, Controller, Faults, Mode, Sensors};
+use controller_node::{Node, NodeConfig};
 use hil_protocol::message::status_flags;
 use hil_protocol::{
     ConfigCommit, ConfigEntry, ConfigSetBatch, Decoder, Encoder, Hello, Message, MessageType,

@@ -47,7 +47,7 @@ $(BUILD)/m4f-mission.o: m4f/mission.S $(MISSION) | $(BUILD)
 
 $(BUILD)/m4f-%.elf: m4f/main.c m4f/startup.c m4f/link.ld mission.h ../include/dsr_controller.h $(BUILD)/m4f-mission.o $(M4F_LIB) | $(BUILD)
 	$(ARM_CC) $(ARM_FLAGS) $(WARN) $(CPPFLAGS) -DSCALAR_$* -nostdlib -nostartfiles \
-		-T m4f/link.ld -Wl,--gc-sections -Wl,-Map=$(BUILD)/m4f-$*.map \
+		-T m4f/link.ld -Wl,--gc-sections -Wl,-z,noexecstack -Wl,-Map=$(BUILD)/m4f-$*.map \
 		m4f/startup.c m4f/main.c $(BUILD)/m4f-mission.o $(M4F_LIB) -lgcc -o $@
 
 clean:

@@ -1,7 +1,7 @@
 /*
  * dsr_flight_loop: the controller in a C flight loop on a POSIX host.
  *
- *   dsr_flight_loop [--f32] [--rate HZ] [--layout windows|all] [--out FILE]
+ *   dsr_flight_loop [--f32] [--rate HZ] [--rt PRIO] [--layout windows|all] [--out FILE]
  *                   [--set KEY=VALUE]... INPUT.bin
  *
  * Steps the recorded inputs (mission.h) through the C API. With --rate HZ (default
@@ -10,6 +10,8 @@
  * program reports the step latency percentiles, the release jitter and the deadline
  * misses; --rate 0 steps back to back (replay). --out writes every step's status,
  * output and telemetry (records below) for comparison with the Rust controller.
+ * --rt PRIO runs the loop as a real-time task would: SCHED_FIFO at PRIO and mlockall
+ * (needs CAP_SYS_NICE / root; refused otherwise, and said so).
  * --set overrides a configuration key (hex or decimal, docs/PROTOCOL.md key table).
  * Prints the output checksum (mission.h) last.
  *
@@ -20,9 +22,11 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <time.h>
 
 #include "dsr_controller.h"
@@ -71,14 +75,14 @@ static void report(const char *what, int64_t *v, size_t n) {
 
 static int usage(void) {
     fprintf(stderr,
-            "usage: dsr_flight_loop [--f32] [--rate HZ] [--layout windows|all] "
+            "usage: dsr_flight_loop [--f32] [--rate HZ] [--rt PRIO] [--layout windows|all] "
             "[--out FILE] [--set KEY=VALUE]... INPUT.bin\n");
     return 2;
 }
 
 int main(int argc, char **argv) {
     int f32 = 0, i;
-    long rate = 1000;
+    long rate = 1000, rt = 0;
     enum mission_layout layout = MISSION_WINDOWS;
     const char *input = NULL, *out_path = NULL;
     dsr_config cfg;
@@ -107,6 +111,8 @@ int main(int argc, char **argv) {
             f32 = 1;
         } else if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
             rate = strtol(argv[++i], NULL, 10);
+        } else if (!strcmp(argv[i], "--rt") && i + 1 < argc) {
+            rt = strtol(argv[++i], NULL, 10);
         } else if (!strcmp(argv[i], "--layout") && i + 1 < argc) {
             i++;
             if (!strcmp(argv[i], "all")) layout = MISSION_ALL;
@@ -173,6 +179,16 @@ int main(int argc, char **argv) {
            rate ? "timed" : "back to back", (unsigned)dsr_version(),
            (unsigned long)(f32 ? dsr_storage_size_f32() : dsr_storage_size_f64()));
     if (rate) printf("rate %ld Hz on clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)\n", rate);
+    if (rt > 0) {
+        struct sched_param sp;
+        memset(&sp, 0, sizeof sp);
+        sp.sched_priority = (int)rt;
+        if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 || sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+            fprintf(stderr, "--rt %ld: %s\n", rt, strerror(errno));
+            return 1;
+        }
+        printf("SCHED_FIFO priority %ld, memory locked\n", rt);
+    }
 
     period_ns = rate ? 1000000000L / rate : 0;
     clock_gettime(CLOCK_MONOTONIC, &next);

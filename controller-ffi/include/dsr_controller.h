@@ -141,7 +141,7 @@ typedef int32_t dsr_status;
 // (docs/PROTOCOL.md, "Configuration key table"; `dsr_config_key_*`) and its value in the
 // field's SI unit (bools 0/1, enums as their index, `fault_limit` an integer).
 typedef struct dsr_config_entry {
-  // Key, e.g. `0x0401` funnel `mu0`.
+  // Key, e.g. `0x0400` funnel `mu0`.
   uint16_t key;
   // Zero.
   uint16_t reserved[3];

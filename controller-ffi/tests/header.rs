@@ -3,6 +3,8 @@
 //!
 //! Regenerate: `DSR_UPDATE_HEADER=1 cargo test -p controller-ffi --test header`.
 
+#![allow(clippy::expect_used)]
+
 use std::path::PathBuf;
 
 #[test]

@@ -78,7 +78,7 @@ int main(void) {
     size_t rows = (size_t)(mission_table_end - mission_table) / MISSION_ROW_BYTES, k;
     uint32_t counts[3] = {0, 0, 0};
     uint64_t sum = CHECKSUM_INIT;
-    DsrStatus st;
+    dsr_status st;
 
     if (dsr_version() >> 16 != DSR_VERSION_MAJOR || STORAGE_SIZE() > sizeof storage.bytes ||
         (uintptr_t)storage.bytes % STORAGE_ALIGN() != 0) {

@@ -6,3 +6,4 @@
 mission_table:
     .incbin MISSION_BIN
 mission_table_end:
+    .section .note.GNU-stack, "", %progbits

@@ -11,8 +11,8 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use controller_node::{Node, NodeConfig};
 use controller::{Config, Mode};
+use controller_node::{Node, NodeConfig};
 
 /// Runs the controller behind the HIL link protocol (docs/PROTOCOL.md).
 #[derive(Parser, Debug)]

@@ -6,8 +6,8 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::Duration;
 
-use controller_node::{Clock, Node, NodeConfig};
 use controller::Config;
+use controller_node::{Clock, Node, NodeConfig};
 
 /// A full-duplex byte stream to a controller node.
 pub trait Transport {

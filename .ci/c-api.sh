@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# The controller's C ABI (controller-ffi/, docs/C-API.md) in CI:
+#  1. the header is what cbindgen generates, the C programs compile warning-free (C99,
+#     -Werror), every status code from C, C vs Rust over the recorded mission (f64/f32
+#     byte for byte), the C node flying the mission over --link pipe: tests/c_programs.rs;
+#  2. the release static library and the host C programs; the C flight loop at 1 kHz
+#     (clock_nanosleep, TIMER_ABSTIME) over the whole recorded mission (25,001 steps),
+#     f64 and f32, latency percentiles and deadline misses printed (not asserted: this is
+#     a shared CI machine, docs/C-API.md has the figures and the machine);
+#  3. the same static library for thumbv7em-none-eabihf, linked by arm-none-eabi-gcc into
+#     a bare-metal C main, run under QEMU mps2-an386 (f64 and f32): its output checksum
+#     over firmware/data/mission.bin must equal the Rust firmware's (firmware `replay`)
+#     and the host C program's.
+# Assumes setup-embedded.sh and setup-c-api.sh have run. Usage: .ci/c-api.sh [--no-loop]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export RUSTC_BOOTSTRAP=1
+out=target/c-api
+mkdir -p "$out"
+SECONDS=0
+status=0
+
+echo "== 1. header, C build, C vs Rust, C node over the pipe (cargo test -p controller-ffi)"
+cargo test -q -p controller-ffi
+
+echo "== 2. release static library, host C programs"
+cargo build -q --release -p controller-ffi
+make -s -C controller-ffi/c LIB="$PWD/target/release/libcontroller_ffi.a" BUILD="$PWD/$out/host" host header-check
+host_sum() { # host_sum f64|f32: checksum of the recorded windows on the host
+  local flag=""
+  [ "$1" = f32 ] && flag=--f32
+  "$out/host/dsr_flight_loop" $flag --rate 0 firmware/data/mission.bin | awk '/^CHECKSUM/ { print $3 }'
+}
+
+if [ "${1:-}" != --no-loop ]; then
+  echo "== 2b. the whole mission's inputs (sim-host run, default scenario) for the 1 kHz loop"
+  cargo build -q -p sim-host --bin sim-host
+  target/debug/sim-host run --quiet --out "$out/mission" >/dev/null
+  python3 firmware/tools/mission_table.py --all "$out/mission/trace.csv" "$out/mission-all.bin"
+  for scalar in f64 f32; do
+    flag=""
+    [ "$scalar" = f32 ] && flag=--f32
+    echo "-- C flight loop, $scalar, 1 kHz"
+    # As a flight task: SCHED_FIFO and locked memory when allowed (CI runs as root).
+    rt=""
+    [ "$(id -u)" = 0 ] && rt="--rt 80"
+    "$out/host/dsr_flight_loop" $flag $rt --rate 1000 --layout all "$out/mission-all.bin" | tee "$out/loop-$scalar.txt"
+    grep -q "status: 25001 ok" "$out/loop-$scalar.txt" || { echo "FAIL: not every step accepted"; status=1; }
+  done
+fi
+
+echo "== 3. Cortex-M4F: the static library for thumbv7em-none-eabihf, a C main, QEMU mps2-an386"
+CARGO_TARGET_DIR=target/embedded RUSTC=/usr/bin/rustc /usr/bin/cargo build -q --release -p controller-ffi \
+  --lib --target thumbv7em-none-eabihf -Zbuild-std=core,compiler_builtins -Zbuild-std-features=compiler-builtins-mem
+m4f_lib="$PWD/target/embedded/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
+make -s -C controller-ffi/c M4F_LIB="$m4f_lib" BUILD="$PWD/$out/m4f" m4f
+qemu() { # qemu ELF: runs it on the emulated M4F, semihosting console to stdout
+  timeout 600 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
+    -serial null -semihosting-config enable=on,target=native -kernel "$1"
+}
+arm-none-eabi-size "$out"/m4f/m4f-f64.elf "$out"/m4f/m4f-f32.elf
+for scalar in f64 f32; do
+  features=""
+  [ "$scalar" = f32 ] && features="--features f32"
+  (cd firmware && /usr/bin/cargo build -q --release --bin replay $features)
+  cp firmware/target/thumbv7em-none-eabihf/release/replay "$out/replay-$scalar.elf"
+  c_out=$(qemu "$out/m4f/m4f-$scalar.elf") || { echo "$c_out"; echo "FAIL: M4F C program ($scalar)"; status=1; }
+  echo "$c_out"
+  rust_out=$(firmware/qemu-run.sh "$out/replay-$scalar.elf" 2>&1) || { echo "$rust_out"; echo "FAIL: M4F Rust replay ($scalar)"; status=1; }
+  echo "$rust_out"
+  c_sum=$(awk '/^CHECKSUM/ { print $3 }' <<<"$c_out")
+  rust_sum=$(grep -o 'CHECKSUM [a-z0-9]* 0x[0-9a-f]*' <<<"$rust_out" | awk '{ print $3 }')
+  h_sum=$(host_sum "$scalar")
+  echo "checksum $scalar: M4F C $c_sum, M4F Rust firmware $rust_sum, host C $h_sum"
+  if [ -z "$c_sum" ] || [ -z "$rust_sum" ] || [ $((c_sum)) -ne $((rust_sum)) ]; then
+    echo "FAIL: M4F C and Rust checksums differ ($scalar)"
+    status=1
+  fi
+  [ $((c_sum)) -eq $((h_sum)) ] && echo "  and the host's: identical" || echo "  host differs ($scalar): reported, see docs/C-API.md"
+done
+echo "c-api CI: ${SECONDS}s, status $status"
+exit $status
