@@ -54,7 +54,7 @@ CARGO_TARGET_DIR=target/embedded RUSTC=/usr/bin/rustc /usr/bin/cargo build -q --
   --lib --target thumbv7em-none-eabihf -Zbuild-std=core,compiler_builtins -Zbuild-std-features=compiler-builtins-mem
 m4f_lib="$PWD/target/embedded/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
 make -s -C controller-ffi/c M4F_LIB="$m4f_lib" BUILD="$PWD/$out/m4f" m4f
-qemu() { # qemu ELF: runs it on the emulated M4F, semihosting console to stdout
+qemu() { # qemu ELF: runs it on the emulated M4F (the semihosting console is on stderr)
   timeout 600 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
     -serial null -semihosting-config enable=on,target=native -kernel "$1"
 }
@@ -64,7 +64,7 @@ for scalar in f64 f32; do
   [ "$scalar" = f32 ] && features="--features f32"
   (cd firmware && /usr/bin/cargo build -q --release --bin replay $features)
   cp firmware/target/thumbv7em-none-eabihf/release/replay "$out/replay-$scalar.elf"
-  c_out=$(qemu "$out/m4f/m4f-$scalar.elf") || { echo "$c_out"; echo "FAIL: M4F C program ($scalar)"; status=1; }
+  c_out=$(qemu "$out/m4f/m4f-$scalar.elf" 2>&1) || { echo "$c_out"; echo "FAIL: M4F C program ($scalar)"; status=1; }
   echo "$c_out"
   rust_out=$(firmware/qemu-run.sh "$out/replay-$scalar.elf" 2>&1) || { echo "$rust_out"; echo "FAIL: M4F Rust replay ($scalar)"; status=1; }
   echo "$rust_out"
