@@ -11,7 +11,10 @@
 #     a bare-metal C main, run under QEMU mps2-an386 (f64 and f32): its output checksum
 #     over firmware/data/mission.bin must equal the Rust firmware's (firmware `replay`)
 #     and the host C program's.
-# Assumes setup-embedded.sh and setup-c-api.sh have run. Usage: .ci/c-api.sh [--no-loop]
+# Assumes setup-embedded.sh and setup-c-api.sh have run.
+# Usage: .ci/c-api.sh [--no-tests] [--no-loop]; .ci/run passes --no-tests (step 1 ran in
+# its `cargo test --workspace`, and a second build with other dependency features costs
+# minutes).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export RUSTC_BOOTSTRAP=1
@@ -20,8 +23,19 @@ mkdir -p "$out"
 SECONDS=0
 status=0
 
-echo "== 1. header, C build, C vs Rust, C node over the pipe (cargo test -p controller-ffi)"
-cargo test -q -p controller-ffi
+no_tests=0 no_loop=0
+for a in "$@"; do
+  case $a in
+    --no-tests) no_tests=1 ;;
+    --no-loop) no_loop=1 ;;
+    *) echo "usage: $0 [--no-tests] [--no-loop]" >&2; exit 2 ;;
+  esac
+done
+
+if [ $no_tests = 0 ]; then
+  echo "== 1. header, C build, C vs Rust, C node over the pipe (cargo test -p controller-ffi)"
+  cargo test -q -p controller-ffi
+fi
 
 echo "== 2. release static library, host C programs"
 cargo build -q --release -p controller-ffi
@@ -32,7 +46,7 @@ host_sum() { # host_sum f64|f32: checksum of the recorded windows on the host
   "$out/host/dsr_flight_loop" $flag --rate 0 firmware/data/mission.bin | awk '/^CHECKSUM/ { print $3 }'
 }
 
-if [ "${1:-}" != --no-loop ]; then
+if [ $no_loop = 0 ]; then
   echo "== 2b. the whole mission's inputs (sim-host run, default scenario) for the 1 kHz loop"
   cargo build -q -p sim-host --bin sim-host
   target/debug/sim-host run --quiet --out "$out/mission" >/dev/null

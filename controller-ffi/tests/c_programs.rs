@@ -215,6 +215,9 @@ fn c_node_flies_the_whole_mission_over_the_pipe() {
     // A loaded CI machine may stall the host; a watchdog trip would end the mission.
     settings.watchdog_ms = 2000.0;
     settings.dead_ms = 0.0;
+    // Nor give a step up after the 50 ms default (seen: two steps lost at load 8 on
+    // 2 cores); the retransmission after 10 ms of silence stays as it is.
+    settings.step_timeout = std::time::Duration::from_secs(10);
     let mut pipe = link::open_stream(&opts, settings, faults, &scenario).unwrap();
     let got = fly(&scenario, &mut pipe, |_, _| {}).unwrap();
     println!("{}", pipe.report_text());

@@ -39,20 +39,10 @@ fn init(s: &mut Storage, cfg: &dsr_config) -> *mut dsr_controller_f64 {
 
 /// The paper's capture configuration at rest, at time `t`.
 fn sensors(t: f64) -> dsr_sensors_f64 {
-    let d = core::f64::consts::PI / 180.0;
+    let q = controller::mission::paper_capture_configuration::<f64>();
     dsr_sensors_f64 {
         t,
-        q: [
-            0.3,
-            0.3,
-            10.0 * d,
-            120.0 * d,
-            -60.0 * d,
-            -60.0 * d,
-            60.0 * d,
-            60.0 * d,
-            60.0 * d,
-        ],
+        q: core::array::from_fn(|i| q[i]),
         qd: [0.0; 9],
         fe: 0.0,
     }
