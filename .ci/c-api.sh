@@ -64,10 +64,36 @@ if [ $no_loop = 0 ]; then
 fi
 
 echo "== 3. Cortex-M4F: the static library for thumbv7em-none-eabihf, a C main, QEMU mps2-an386"
-CARGO_TARGET_DIR=target/embedded RUSTC=/usr/bin/rustc /usr/bin/cargo build -q --release -p controller-ffi \
-  --lib --target thumbv7em-none-eabihf -Zbuild-std=core,compiler_builtins -Zbuild-std-features=compiler-builtins-mem
-m4f_lib="$PWD/target/embedded/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
-make -s -C controller-ffi/c M4F_LIB="$m4f_lib" BUILD="$PWD/$out/m4f" m4f
+# Built with the no-panic proof (the panic handler calls an undefined symbol; fat LTO so
+# the optimiser sees through the crates): the C program, which calls every function of the
+# API, links only if no panic path is reachable from it.
+m4f_build() { # m4f_build DIR FEATURES
+  CARGO_TARGET_DIR=$1 RUSTC=/usr/bin/rustc CARGO_PROFILE_RELEASE_LTO=fat CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 \
+    /usr/bin/cargo build -q --release -p controller-ffi --lib --features "$2" --target thumbv7em-none-eabihf \
+    -Zbuild-std=core,compiler_builtins -Zbuild-std-features=compiler-builtins-mem
+}
+m4f_build target/embedded-proof no-panic-proof
+m4f_lib="$PWD/target/embedded-proof/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
+if make -s -C controller-ffi/c M4F_LIB="$m4f_lib" BUILD="$PWD/$out/m4f" m4f 2>"$out/m4f-link.log"; then
+  echo "PROVEN: the M4F C program links with the no-panic-proof library (f64, f32): no reachable panic path"
+else
+  cat "$out/m4f-link.log"
+  echo "FAIL: the M4F C program does not link under the no-panic proof (see the undefined references)"
+  exit 1
+fi
+echo "-- proof self-test: a reachable panic (dsr_panic_canary) must fail the link"
+m4f_build target/embedded-detect no-panic-proof,prove-panic-detection
+if make -s -C controller-ffi/c M4F_LIB="$PWD/target/embedded-detect/thumbv7em-none-eabihf/release/libcontroller_ffi.a" \
+  BUILD="$PWD/$out/m4f-detect" M4F_DEFS=-DPROVE_PANIC_DETECTION "$PWD/$out/m4f-detect/m4f-f32.elf" 2>"$out/detect.log"; then
+  echo "FAIL: the link with a deliberate panic succeeded: the proof proves nothing"
+  status=1
+elif grep -q "undefined reference to .dsr_panic_is_unreachable" "$out/detect.log"; then
+  echo "OK: link refused (undefined reference to dsr_panic_is_unreachable)"
+else
+  cat "$out/detect.log"
+  echo "FAIL: the detection link failed for another reason"
+  status=1
+fi
 qemu() { # qemu ELF: runs it on the emulated M4F (the semihosting console is on stderr)
   timeout 600 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -display none -monitor none \
     -serial null -semihosting-config enable=on,target=native -kernel "$1"

@@ -18,6 +18,8 @@ CPPFLAGS += -I../include -I.
 HOST_LIBS = -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
 
 ARM_CC ?= arm-none-eabi-gcc
+# -DPROVE_PANIC_DETECTION: the no-panic proof's self-test (.ci/c-api.sh).
+M4F_DEFS ?=
 ARM_FLAGS = -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -g \
 	-ffreestanding -ffunction-sections -fdata-sections
 
@@ -46,7 +48,7 @@ $(BUILD)/m4f-mission.o: m4f/mission.S $(MISSION) | $(BUILD)
 	$(ARM_CC) $(ARM_FLAGS) -DMISSION_BIN='"$(abspath $(MISSION))"' -c $< -o $@
 
 $(BUILD)/m4f-%.elf: m4f/main.c m4f/startup.c m4f/link.ld mission.h ../include/dsr_controller.h $(BUILD)/m4f-mission.o $(M4F_LIB) | $(BUILD)
-	$(ARM_CC) $(ARM_FLAGS) $(WARN) $(CPPFLAGS) -DSCALAR_$* -nostdlib -nostartfiles \
+	$(ARM_CC) $(ARM_FLAGS) $(WARN) $(CPPFLAGS) $(M4F_DEFS) -DSCALAR_$* -nostdlib -nostartfiles \
 		-T m4f/link.ld -Wl,--gc-sections -Wl,-z,noexecstack -Wl,-Map=$(BUILD)/m4f-$*.map \
 		m4f/startup.c m4f/main.c $(BUILD)/m4f-mission.o $(M4F_LIB) -lgcc -o $@
 

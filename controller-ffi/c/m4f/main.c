@@ -4,7 +4,8 @@
  * QEMU mps2-an386. Steps the recorded mission inputs (firmware/data/mission.bin, the
  * firmware harness's windows) through the C API and prints the output checksum
  * (mission.h), which .ci/c-api.sh compares with the Rust firmware's (firmware
- * src/bin/replay.rs) and the host's.
+ * src/bin/replay.rs) and the host's. Then calls every other API function once
+ * (exercise_api), so that the no-panic-proof link covers the whole library.
  *
  * Built twice: -DSCALAR_f64 (software double precision) and -DSCALAR_f32 (the FPU).
  */
@@ -16,6 +17,12 @@
 #include "semihost.h"
 
 extern const unsigned char mission_table[], mission_table_end[];
+
+#ifdef PROVE_PANIC_DETECTION
+/* Test-only export (feature prove-panic-detection), not in the header: a reachable panic
+ * that the no-panic-proof link must refuse. */
+uint32_t dsr_panic_canary(uint32_t i);
+#endif
 
 /* Caller-provided storage, in .bss. */
 static union {
@@ -46,6 +53,18 @@ static char *put_dec(char *p, uint32_t v) {
     return p;
 }
 
+/* Node storage for exercise_api (the protocol node holds an f64 controller). */
+static union {
+    double d;
+    uint64_t u;
+    unsigned char bytes[8192];
+} node_storage;
+
+static void sink(void *ctx, const uint8_t *bytes, size_t len) {
+    (void)bytes;
+    *(size_t *)ctx += len;
+}
+
 #if defined(SCALAR_f32)
 #define SCALAR_NAME "f32"
 typedef dsr_controller_f32 ctl_t;
@@ -57,6 +76,11 @@ typedef dsr_output_f32 output_t;
 #define STEP dsr_step_f32
 #define SENSORS mission_sensors_f32
 #define CHECKSUM checksum_step_f32
+#define TELEMETRY dsr_telemetry_f32
+#define GET_TELEMETRY dsr_get_telemetry_f32
+#define COMMAND dsr_command_f32
+#define RECONFIGURE dsr_reconfigure_f32
+#define FAULT_COUNTS dsr_fault_counts_f32
 #else
 #define SCALAR_NAME "f64"
 typedef dsr_controller_f64 ctl_t;
@@ -68,7 +92,56 @@ typedef dsr_output_f64 output_t;
 #define STEP dsr_step_f64
 #define SENSORS mission_sensors_f64
 #define CHECKSUM checksum_step_f64
+#define TELEMETRY dsr_telemetry_f64
+#define GET_TELEMETRY dsr_get_telemetry_f64
+#define COMMAND dsr_command_f64
+#define RECONFIGURE dsr_reconfigure_f64
+#define FAULT_COUNTS dsr_fault_counts_f64
 #endif
+
+/* Calls every other function of the API once, so that the no-panic-proof link covers the
+ * whole library, not only the step loop. Returns the number of unexpected results. */
+static int exercise_api(ctl_t *c, dsr_config *cfg) {
+    int bad = 0;
+    TELEMETRY tel;
+    uint32_t counts[DSR_FAULT_COUNT];
+    dsr_config_error err;
+    dsr_node_config ncfg;
+    dsr_node_f64 *node = 0;
+    dsr_node_counters nc;
+    double v;
+    uint16_t key;
+    char name[48];
+    size_t out_bytes = 0;
+    static const uint8_t junk[4] = {0x00, 0x05, 0x11, 0x00};
+
+    tel.struct_size = sizeof tel;
+    bad += GET_TELEMETRY(c, &tel) != DSR_OK;
+    bad += FAULT_COUNTS(c, counts, DSR_FAULT_COUNT) != DSR_OK;
+    bad += COMMAND(c, DSR_COMMAND_DISABLE) != DSR_OK;
+    bad += dsr_config_set(cfg, 0x0002, 2.0) != DSR_OK;
+    bad += dsr_config_get(cfg, 0x0002, &v) != DSR_OK || v != 2.0;
+    bad += dsr_config_key_at(0, &key) != DSR_OK;
+    bad += dsr_config_key_name(key, name, sizeof name) != DSR_OK;
+    bad += dsr_config_key_count() == 0;
+    bad += RECONFIGURE(c, cfg, &err) != DSR_OK;
+    bad += COMMAND(c, DSR_COMMAND_RESET) != DSR_OK;
+    ncfg.watchdog_us = 5000;
+    ncfg.heartbeat_every_us = 1000000;
+    ncfg.telemetry_every = 10;
+    ncfg.f64_frames = 1;
+    ncfg.build_id = 0;
+    ncfg.reserved = 0;
+    bad += dsr_node_storage_size_f64() > sizeof node_storage.bytes ||
+           (uintptr_t)node_storage.bytes % dsr_node_storage_align_f64() != 0;
+    bad += dsr_node_init_f64(node_storage.bytes, sizeof node_storage.bytes, cfg, &ncfg, &err,
+                             &node) != DSR_OK;
+    /* A corrupt frame: counted by the decoder, answered by a heartbeat. */
+    bad += dsr_node_on_bytes_f64(node, 1000, junk, sizeof junk, sink, &out_bytes) != DSR_OK;
+    bad += dsr_node_tick_f64(node, 2000, sink, &out_bytes) != DSR_OK;
+    bad += dsr_node_counters_f64(node, &nc) != DSR_OK || nc.frames_rejected == 0 || out_bytes == 0;
+    return bad;
+}
 
 int main(void) {
     char line[160], *p;
@@ -85,6 +158,9 @@ int main(void) {
         semihost_write0("m4f: library version or storage mismatch\n");
         return 1;
     }
+#ifdef PROVE_PANIC_DETECTION
+    if (dsr_panic_canary((uint32_t)rows) == 0) return 1;
+#endif
     dsr_config_init(&cfg);
     st = INIT(storage.bytes, sizeof storage.bytes, &cfg, &err, &c);
     if (st != DSR_OK) {
@@ -102,6 +178,10 @@ int main(void) {
         }
         counts[st]++;
         sum = CHECKSUM(sum, st, &o);
+    }
+    if (exercise_api(c, &cfg) != 0) {
+        semihost_write0("m4f: an API call gave an unexpected result\n");
+        return 1;
     }
     p = put_str(line, "m4f C " SCALAR_NAME ": steps ");
     p = put_dec(p, (uint32_t)rows);
