@@ -174,10 +174,17 @@ impl<T: Real> Estimator<T> {
     pub fn std(&self, cfg: &EstimatorConfig<T>) -> [T; 3] {
         let n2 = cfg.noise_std * cfg.noise_std;
         [
-            (self.p[0][0] * n2).max(T::zero()).sqrt(),
+            self.stiffness_std(cfg),
             (self.p[1][1] * n2).max(T::zero()).sqrt(),
             self.p[0][1] * n2,
         ]
+    }
+
+    /// Standard deviation of `Ke^` alone (N/m): the excitation test needs no more.
+    fn stiffness_std(&self, cfg: &EstimatorConfig<T>) -> T {
+        (self.p[0][0] * (cfg.noise_std * cfg.noise_std))
+            .max(T::zero())
+            .sqrt()
     }
 
     /// The estimate for the law: finite, projected onto the plausible box.
@@ -248,7 +255,7 @@ impl<T: Real> Estimator<T> {
         if !inside {
             flags |= EstimatorFlags::OUT_OF_RANGE;
         }
-        if flags.contains(EstimatorFlags::CONTACT) && self.std(cfg)[0] > cfg.excited_std {
+        if flags.contains(EstimatorFlags::CONTACT) && self.stiffness_std(cfg) > cfg.excited_std {
             flags |= EstimatorFlags::NO_EXCITATION;
         }
         self.finish(flags);
@@ -256,10 +263,9 @@ impl<T: Real> Estimator<T> {
 
     fn finish(&mut self, flags: EstimatorFlags) {
         self.flags = flags;
+        // Adds the bit itself (0 or 1): no branch per counter.
         for (bit, n) in self.counters.iter_mut().enumerate() {
-            if flags.0 & (1 << bit) != 0 {
-                *n = n.saturating_add(1);
-            }
+            *n = n.saturating_add(u32::from((flags.0 >> bit) & 1));
         }
     }
 

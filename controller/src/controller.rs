@@ -151,6 +151,46 @@ pub struct ContactTelemetry<T> {
     pub flags: u8,
 }
 
+/// `a` copied entry by entry (see [`Telemetry::copied`]).
+#[inline]
+fn entries<T: Copy, const N: usize>(a: &[T; N]) -> [T; N] {
+    core::array::from_fn(|i| a[i])
+}
+
+impl<T: Copy> Telemetry<T> {
+    /// `*self`, copied entry by entry: the whole-struct copy (200 B in f32) is lowered to
+    /// `__aeabi_memcpy4`, one word per loop iteration on the Cortex-M (50 iterations,
+    /// ~250 instructions and 50 branches), these to inline loads and stores.
+    #[inline]
+    fn copied(&self) -> Self {
+        let c = &self.contact;
+        Self {
+            x: entries(&self.x),
+            x_d: entries(&self.x_d),
+            x_plan: entries(&self.x_plan),
+            xc: entries(&self.xc),
+            e: entries(&self.e),
+            e_d: entries(&self.e_d),
+            mu: self.mu,
+            s: entries(&self.s),
+            w_norm: self.w_norm,
+            rho: entries(&self.rho),
+            fe: self.fe,
+            fd: self.fd,
+            tau_x: entries(&self.tau_x),
+            contact: ContactTelemetry {
+                depth: c.depth,
+                theta: entries(&c.theta),
+                bias: c.bias,
+                std: entries(&c.std),
+                plan_stiffness: c.plan_stiffness,
+                force_target: c.force_target,
+                flags: c.flags,
+            },
+        }
+    }
+}
+
 impl<T: Real> ContactTelemetry<T> {
     /// Not known (e.g. across a link whose telemetry does not carry it): NaN.
     pub fn unknown() -> Self {
@@ -436,7 +476,7 @@ impl<T: Real> Controller<T> {
                 faults,
                 latched: self.st.latched,
             },
-            telemetry: self.st.telemetry,
+            telemetry: self.st.telemetry.copied(),
         }
     }
 
@@ -576,7 +616,12 @@ impl<T: Real> Controller<T> {
         y[12..16].copy_from_slice(&reference.xd);
         y[16..].copy_from_slice(&reference.xdd);
         let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
-        let phi = rbf::activations(&cfg.rbf, &y);
+        // The activations only feed the network: not evaluated when it is off (PD, or disabled).
+        let phi = if use_rbf {
+            rbf::activations(&cfg.rbf, &y)
+        } else {
+            [z; rbf::NEURONS]
+        };
         let rho = if use_rbf {
             rbf::output(&self.st.weights, &phi)
         } else {

@@ -73,10 +73,9 @@ pub struct FaultCounters(pub [u32; Faults::COUNT]);
 impl FaultCounters {
     /// Counts every flag set in `f`.
     pub fn record(&mut self, f: Faults) {
+        // Adds the bit itself (0 or 1): no branch per counter.
         for (bit, n) in self.0.iter_mut().enumerate() {
-            if f.0 & (1 << bit) != 0 {
-                *n = n.saturating_add(1);
-            }
+            *n = n.saturating_add((f.0 >> bit) & 1);
         }
     }
     /// The count of one flag.

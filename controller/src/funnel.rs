@@ -83,7 +83,15 @@ pub fn transform<T: Real>(
     let mu = perf.mu;
     let inv_mu = T::one() / mu;
     let nu = e * inv_mu;
-    let margin = ((kappa_hi - nu) / kappa_hi).min((kappa_lo + nu) / kappa_lo);
+    // The nearer bound is the one on the error's side (`kappa > 0`: for `nu >= 0`,
+    // `(kappa_hi - nu) / kappa_hi <= 1 <= (kappa_lo + nu) / kappa_lo` also in rounded
+    // arithmetic), so one divide gives the minimum of the two; NaN takes the second.
+    let (room, kappa) = if nu >= T::zero() {
+        (kappa_hi - nu, kappa_hi)
+    } else {
+        (kappa_lo + nu, kappa_lo)
+    };
+    let margin = room / kappa;
     let (lo, hi) = (-kappa_lo * edge, kappa_hi * edge);
     // `!(nu >= lo)` also catches NaN, which is then clamped too.
     let clamped = !(nu >= lo && nu <= hi);

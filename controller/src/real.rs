@@ -77,7 +77,8 @@ pub fn sincosf(x: f32) -> (f32, f32) {
 #[inline]
 fn round_half_away(x: f32) -> f32 {
     // Truncation by an int cast is a single VCVT on the FPU (libm's roundf is integer code).
-    let h = if x >= 0.0 { x + 0.5 } else { x - 0.5 };
+    // `copysign` is a bit operation: no branch on the sign.
+    let h = x + 0.5f32.copysign(x);
     (h as i32) as f32
 }
 

@@ -38,7 +38,9 @@ pub enum ModelError {
 
 /// `Ok` when every entry is finite.
 pub fn check_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> Result<(), ModelError> {
-    if v.iter().all(|x| x.is_finite()) {
+    // `x - x` is 0 for a finite entry and NaN otherwise, so the sum is 0 exactly when
+    // every entry is finite: one test, no branch per entry.
+    if v.iter().fold(T::zero(), |acc, x| acc + (*x - *x)) == T::zero() {
         Ok(())
     } else {
         Err(ModelError::NonFinite)
