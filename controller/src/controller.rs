@@ -644,15 +644,11 @@ impl<T: Real> Controller<T> {
                 tau_x[2] -= fe_used;
             }
             let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
-            let Some(d) = distribute(
-                &reduced.actuation,
-                &tau_c,
-                &SVector::zeros(),
-                &cfg.torque_limit,
-            ) else {
+            let Some(d) = distribute(&reduced.actuation, &tau_c, None, &cfg.torque_limit) else {
                 return self.refuse(Faults::DISTRIBUTION_SINGULAR);
             };
-            if !d.torques.iter().all(|t| t.is_finite()) {
+            // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
+            if d.torques.iter().fold(z, |acc, t| acc + (*t - *t)) != z {
                 return self.refuse(Faults::OUTPUT_NON_FINITE);
             }
             torques = d.torques.into();

@@ -23,17 +23,21 @@ pub struct Distributed<T: Real> {
     pub scale: T,
 }
 
-/// Distributes `tauc`; `None` when `B B^T` is singular.
+/// Distributes `tauc`; `None` when `B B^T` is singular. `tau_pref: None` is the
+/// minimum-norm solution (a zero preference, without the arithmetic on zeros).
 pub fn distribute<T: Real>(
     b: &SMatrix<T, 4, 7>,
     tau_c: &Vector4<T>,
-    tau_pref: &SVector<T, 7>,
+    tau_pref: Option<&SVector<T, 7>>,
     limits: &[T; 7],
 ) -> Option<Distributed<T>> {
     // tau_pref + B^T (B B^T)^-1 (tauc - B tau_pref): the same sum, with one solve.
     let bbt = b * b.transpose();
     let chol = bbt.cholesky()?;
-    let mut torques = tau_pref + b.tr_mul(&chol.solve(&(tau_c - b * tau_pref)));
+    let mut torques = match tau_pref {
+        Some(pref) => pref + b.tr_mul(&chol.solve(&(tau_c - b * pref))),
+        None => b.tr_mul(&chol.solve(tau_c)),
+    };
     let mut scale = T::one();
     for (t, l) in torques.iter().zip(limits) {
         let a = t.abs();
