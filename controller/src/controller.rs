@@ -12,7 +12,7 @@
 //! be trusted. Internal state is not advanced with such data. After `fault_limit` refused
 //! steps in a row the controller latches `Mode::Safe` (zero torques) until `Reset`.
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::Vector4;
 
 use crate::config::{Config, ConfigError, LawKind, MissionMode};
 use crate::contact::{ContactSample, Estimator, EstimatorFlags, PlanStiffness};
@@ -149,46 +149,6 @@ pub struct ContactTelemetry<T> {
     pub force_target: T,
     /// `EstimatorFlags` bits.
     pub flags: u8,
-}
-
-/// `a` copied entry by entry (see [`Telemetry::copied`]).
-#[inline]
-fn entries<T: Copy, const N: usize>(a: &[T; N]) -> [T; N] {
-    core::array::from_fn(|i| a[i])
-}
-
-impl<T: Copy> Telemetry<T> {
-    /// `*self`, copied entry by entry: the whole-struct copy (200 B in f32) is lowered to
-    /// `__aeabi_memcpy4`, one word per loop iteration on the Cortex-M (50 iterations,
-    /// ~250 instructions and 50 branches), these to inline loads and stores.
-    #[inline]
-    fn copied(&self) -> Self {
-        let c = &self.contact;
-        Self {
-            x: entries(&self.x),
-            x_d: entries(&self.x_d),
-            x_plan: entries(&self.x_plan),
-            xc: entries(&self.xc),
-            e: entries(&self.e),
-            e_d: entries(&self.e_d),
-            mu: self.mu,
-            s: entries(&self.s),
-            w_norm: self.w_norm,
-            rho: entries(&self.rho),
-            fe: self.fe,
-            fd: self.fd,
-            tau_x: entries(&self.tau_x),
-            contact: ContactTelemetry {
-                depth: c.depth,
-                theta: entries(&c.theta),
-                bias: c.bias,
-                std: entries(&c.std),
-                plan_stiffness: c.plan_stiffness,
-                force_target: c.force_target,
-                flags: c.flags,
-            },
-        }
-    }
 }
 
 impl<T: Real> ContactTelemetry<T> {
@@ -476,7 +436,7 @@ impl<T: Real> Controller<T> {
                 faults,
                 latched: self.st.latched,
             },
-            telemetry: self.st.telemetry.copied(),
+            telemetry: self.st.telemetry,
         }
     }
 

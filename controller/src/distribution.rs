@@ -48,3 +48,36 @@ pub fn distribute<T: Real>(
     torques *= scale;
     Some(Distributed { torques, scale })
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn map() -> SMatrix<f64, 4, 7> {
+        SMatrix::from_fn(|i, j| ((i * 7 + j) as f64 * 0.37).sin() + if i == j { 2.0 } else { 0.0 })
+    }
+
+    #[test]
+    fn no_preference_is_the_minimum_norm_solution_and_a_preference_moves_only_the_null_space() {
+        let b = map();
+        let tau_c = Vector4::new(0.3, -0.2, 0.5, 0.1);
+        let limits = [1e3; 7];
+        let none = distribute(&b, &tau_c, None, &limits).unwrap();
+        let zero = distribute(&b, &tau_c, Some(&SVector::zeros()), &limits).unwrap();
+        assert!((none.torques - zero.torques).norm() < 1e-15);
+        // Minimum norm: in the row space of B, i.e. orthogonal to every null-space vector.
+        let pref = SVector::<f64, 7>::from_fn(|i, _| (i as f64 * 1.3).cos());
+        let with = distribute(&b, &tau_c, Some(&pref), &limits).unwrap();
+        assert!((b * none.torques - tau_c).norm() < 1e-12);
+        assert!((b * with.torques - tau_c).norm() < 1e-12);
+        let null_part = with.torques - none.torques;
+        assert!((b * null_part).norm() < 1e-12);
+        assert!(
+            null_part.norm() > 1e-3,
+            "the preference must change the torques"
+        );
+        assert!(none.torques.dot(&null_part).abs() < 1e-12);
+        assert_eq!((none.scale, with.scale), (1.0, 1.0));
+    }
+}
