@@ -608,7 +608,9 @@ impl<T: Real> Controller<T> {
                 return self.refuse(Faults::DISTRIBUTION_SINGULAR);
             };
             // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
-            if d.torques.iter().fold(z, |acc, t| acc + (*t - *t)) != z {
+            #[allow(clippy::eq_op)]
+            let finite = d.torques.iter().fold(z, |acc, t| acc + (*t - *t)) == z;
+            if !finite {
                 return self.refuse(Faults::OUTPUT_NON_FINITE);
             }
             torques = d.torques.into();

@@ -37,6 +37,7 @@ pub enum ModelError {
 }
 
 /// `Ok` when every entry is finite.
+#[allow(clippy::eq_op)] // `x - x` on purpose: 0 exactly for a finite `x`
 pub fn check_finite<T: Real, const N: usize>(v: &SVector<T, N>) -> Result<(), ModelError> {
     // `x - x` is 0 for a finite entry and NaN otherwise, so the sum is 0 exactly when
     // every entry is finite: one test, no branch per entry.
