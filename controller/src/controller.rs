@@ -12,7 +12,7 @@
 //! be trusted. Internal state is not advanced with such data. After `fault_limit` refused
 //! steps in a row the controller latches `Mode::Safe` (zero torques) until `Reset`.
 
-use nalgebra::{SVector, Vector4};
+use nalgebra::Vector4;
 
 use crate::config::{Config, ConfigError, LawKind, MissionMode};
 use crate::contact::{ContactSample, Estimator, EstimatorFlags, PlanStiffness};
@@ -576,7 +576,12 @@ impl<T: Real> Controller<T> {
         y[12..16].copy_from_slice(&reference.xd);
         y[16..].copy_from_slice(&reference.xdd);
         let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
-        let phi = rbf::activations(&cfg.rbf, &y);
+        // The activations only feed the network: not evaluated when it is off (PD, or disabled).
+        let phi = if use_rbf {
+            rbf::activations(&cfg.rbf, &y)
+        } else {
+            [z; rbf::NEURONS]
+        };
         let rho = if use_rbf {
             rbf::output(&self.st.weights, &phi)
         } else {
@@ -599,15 +604,13 @@ impl<T: Real> Controller<T> {
                 tau_x[2] -= fe_used;
             }
             let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
-            let Some(d) = distribute(
-                &reduced.actuation,
-                &tau_c,
-                &SVector::zeros(),
-                &cfg.torque_limit,
-            ) else {
+            let Some(d) = distribute(&reduced.actuation, &tau_c, None, &cfg.torque_limit) else {
                 return self.refuse(Faults::DISTRIBUTION_SINGULAR);
             };
-            if !d.torques.iter().all(|t| t.is_finite()) {
+            // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
+            #[allow(clippy::eq_op)]
+            let finite = d.torques.iter().fold(z, |acc, t| acc + (*t - *t)) == z;
+            if !finite {
                 return self.refuse(Faults::OUTPUT_NON_FINITE);
             }
             torques = d.torques.into();
