@@ -411,6 +411,13 @@ fn claims_without_data_are_not_evaluated_the_funnel_uses_the_true_error_and_inse
     assert_eq!(force.samples, 0);
     assert!(s.table().contains("NOT EVALUATED"));
     assert!(!s.all_pass(), "a claim not evaluated is not a pass");
+    // Nor is the insertion judged before the plan's insertion has ended.
+    let insertion = s
+        .claims
+        .iter()
+        .find(|c| c.claim.starts_with("plug inserted"))
+        .unwrap();
+    assert_eq!((insertion.pass, insertion.samples), (None, 0));
     let json = serde_json::to_value(&s).unwrap();
     let f = json["claims"]
         .as_array()

@@ -394,6 +394,14 @@ pub fn summarize(
     let final_force = rows.last().map(|r| r.fe);
     let final_target = mission.stiffness * controller::mission::FULL_DEPTH;
     let bottomed = contact.peak_bottom_force > 0.0;
+    // The insertion is judged at the end of the plan's insertion: a run that stops before
+    // it has no data for the claim (not evaluated, never a pass or a fail).
+    let end_of_plan = STAGES[2].1 - 0.5 * scenario.controller.dt;
+    let insertion_samples = if rows.last().is_some_and(|r| r.t >= end_of_plan) {
+        rows.len()
+    } else {
+        0
+    };
     let (inserted, insertion_claim) = if pressing {
         let err = final_force.map(|f| (f - final_target).abs());
         let ok = err.is_some_and(|e| e < 0.5) && !bottomed;
@@ -404,7 +412,7 @@ pub fn summarize(
                 0.5,
                 err.map(|e| if bottomed { f64::INFINITY } else { e }),
                 "N",
-                rows.len(),
+                insertion_samples,
                 |_| ok,
             ),
         )
@@ -417,7 +425,7 @@ pub fn summarize(
                 1e-3,
                 (!rows.is_empty()).then_some((depth - full).abs()),
                 "m",
-                rows.len(),
+                insertion_samples,
                 |a| a <= 1e-3,
             ),
         )
