@@ -8,8 +8,8 @@
 #![no_std]
 #![no_main]
 
-use controller_node::{Node, NodeConfig};
 use controller::Config;
+use controller_node::{Node, NodeConfig};
 use cortex_m_rt::entry;
 use firmware::uart::Uart;
 use firmware::{clock, exit, panic::LAST_K, Scalar, INSTRUCTIONS_PER_TICK, SCALAR};

@@ -76,7 +76,9 @@ fn main() -> ! {
                 fe: v[18],
             };
             s.q.iter_mut().zip(v.iter()).for_each(|(d, x)| *d = *x);
-            s.qd.iter_mut().zip(v.iter().skip(9)).for_each(|(d, x)| *d = *x);
+            s.qd.iter_mut()
+                .zip(v.iter().skip(9))
+                .for_each(|(d, x)| *d = *x);
             let o = c.step(&s);
             sum.u32(status_code(&o));
             for t in o.torques {
