@@ -177,6 +177,9 @@ const _: () = {
     assert!(DSR_STAGE_STABILIZE == Stage::Stabilize as u32);
     assert!(DSR_STAGE_CLOSE == Stage::Close as u32);
     assert!(DSR_STAGE_DOCK == Stage::Dock as u32);
+    assert!(DSR_MODE_STANDBY == Mode::Standby as u32);
+    assert!(DSR_MODE_ACTIVE == Mode::Active as u32);
+    assert!(DSR_MODE_SAFE == Mode::Safe as u32);
 };
 
 // ----------------------------------------------------------------------------------------

@@ -41,16 +41,17 @@ pub struct Sensors<T> {
     pub fe: T,
 }
 
-/// Operating mode.
+/// Operating mode; its discriminant is the code in traces, checksums and the C ABI.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
 pub enum Mode {
     /// Motors off, waiting for the start time (auto) or an Enable command.
-    Standby,
+    Standby = 0,
     /// Controlling.
-    Active,
+    Active = 1,
     /// Latched safe state: zero torques until Reset.
-    Safe,
+    Safe = 2,
 }
 
 /// Mode commands (from the ground segment or the host).

@@ -109,6 +109,8 @@ pub enum RunError {
     Plant(PlantError),
     /// The endpoint failed.
     Endpoint(String),
+    /// The flight stopped early (the cause as [`Ending`] states it).
+    Stopped(String),
 }
 
 impl std::fmt::Display for RunError {
@@ -116,6 +118,7 @@ impl std::fmt::Display for RunError {
         match self {
             RunError::Plant(e) => write!(f, "plant: {e}"),
             RunError::Endpoint(e) => write!(f, "controller link: {e}"),
+            RunError::Stopped(e) => f.write_str(e),
         }
     }
 }
@@ -201,9 +204,11 @@ pub fn fly(
     })?;
     match flight.ending {
         Ending::Complete => Ok(flight.record),
-        Ending::Failed { cause, .. } => Err(RunError::Endpoint(cause)),
+        Ending::Failed { t, step, cause } => Err(RunError::Stopped(format!(
+            "at t = {t:.3} s (step {step}): {cause}"
+        ))),
         Ending::Interrupted { step, .. } => {
-            Err(RunError::Endpoint(format!("interrupted after step {step}")))
+            Err(RunError::Stopped(format!("interrupted after step {step}")))
         }
     }
 }

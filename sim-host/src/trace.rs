@@ -200,11 +200,7 @@ impl TraceRow {
             w_norm: tel.w_norm,
             funnel_margin: out.status.funnel_margin,
             saturation: out.status.saturation,
-            mode: match out.status.mode {
-                controller::Mode::Standby => 0,
-                controller::Mode::Active => 1,
-                controller::Mode::Safe => 2,
-            },
+            mode: out.status.mode as u8,
             contact: ContactRow {
                 depth: contact.depth,
                 rate: contact.rate,

@@ -12,7 +12,7 @@
 
 use std::process::ExitCode;
 
-use controller::{Config, Controller, Faults, Mode, Output, Real, Sensors};
+use controller::{Config, Controller, Faults, Output, Real, Sensors};
 
 /// (first step, steps) of mission.bin: firmware/tools/mission_table.py.
 const WINDOWS: [(u32, u32); 4] = [(1450, 1500), (9900, 500), (14900, 500), (24500, 500)];
@@ -28,14 +28,6 @@ fn status_of<T: Real>(o: &Output<T>) -> i32 {
     }
 }
 
-fn mode_code(m: Mode) -> u32 {
-    match m {
-        Mode::Standby => 0,
-        Mode::Active => 1,
-        Mode::Safe => 2,
-    }
-}
-
 /// One record: status, then `dsr_output_*` and `dsr_telemetry_*` field by field, in the
 /// header's order (written here from the controller's types, not through the C ABI).
 fn record<T: Real>(o: &Output<T>, telemetry_size: u32, put: fn(&mut Vec<u8>, T), b: &mut Vec<u8>) {
@@ -47,7 +39,7 @@ fn record<T: Real>(o: &Output<T>, telemetry_size: u32, put: fn(&mut Vec<u8>, T),
     put(b, st.funnel_margin);
     put(b, st.saturation);
     u(b, st.stage as u32);
-    u(b, mode_code(st.mode));
+    u(b, st.mode as u32);
     u(b, st.faults.0);
     u(b, st.latched.0);
     let t = &o.telemetry;

@@ -6,7 +6,7 @@
 #![no_std]
 #![no_main]
 
-use controller::{Config, Controller, Faults, Mode, Output, Sensors};
+use controller::{Config, Controller, Faults, Output, Sensors};
 use cortex_m_rt::entry;
 use firmware::{exit, Scalar, SCALAR};
 
@@ -38,14 +38,6 @@ fn status_code(o: &Output<S>) -> u32 {
         2
     } else {
         0
-    }
-}
-
-fn mode_code(m: Mode) -> u32 {
-    match m {
-        Mode::Standby => 0,
-        Mode::Active => 1,
-        Mode::Safe => 2,
     }
 }
 
@@ -85,7 +77,7 @@ fn main() -> ! {
                 sum.bytes(&t.to_le_bytes());
             }
             sum.u32(o.status.faults.0);
-            sum.u32(mode_code(o.status.mode));
+            sum.u32(o.status.mode as u32);
             sum.u32(o.status.stage as u32);
             n += 1;
         }
