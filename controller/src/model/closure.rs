@@ -11,8 +11,8 @@ use core::f64::consts::PI;
 use nalgebra::{ArrayStorage, Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::kinematics::{
-    angular_jacobian, arm_rates, perp, rotate_by, segment, target_point, target_point_bias,
-    target_point_jacobian, unit, ArmFrame, Kinematics, RobotVector, Side, TargetVector,
+    angular_jacobian, arm_rates, perp, rotate_by, segment, target_point, unit, ArmFrame,
+    Kinematics, RobotVector, Side, TargetFrame, TargetVector,
 };
 use super::params::Params;
 use crate::real::{c, wrap_angle, Real};
@@ -82,17 +82,25 @@ pub fn lock_residual<T: Real>(
     q: &RobotVector<T>,
     qt: &TargetVector<T>,
 ) -> LockVector<T> {
-    let left = ArmFrame::new(p, q, Side::Left);
-    let right = ArmFrame::new(p, q, Side::Right);
-    let dl = left.end_effector() - target_point(qt, &p.grip_left_offset());
-    let dr = right.end_effector() - target_point(qt, &p.grip_right_offset());
+    lock_residual_of(p, &Kinematics::new(p, q), &TargetFrame::new(qt))
+}
+
+/// [`lock_residual`] from the robot's and the target's frames already evaluated.
+pub fn lock_residual_of<T: Real>(
+    p: &Params<T>,
+    kin: &Kinematics<T>,
+    target: &TargetFrame<T>,
+) -> LockVector<T> {
+    let (left, right) = (&kin.left, &kin.right);
+    let dl = left.end_effector() - target.point(&p.grip_left_offset());
+    let dr = right.end_effector() - target.point(&p.grip_right_offset());
     LockVector::from([
         dl.x,
         dl.y,
-        wrap_angle(left.angle[3] - qt.z),
+        wrap_angle(left.angle[3] - target.angle),
         dr.x,
         dr.y,
-        wrap_angle(right.angle[3] - qt.z - c::<T>(PI)),
+        wrap_angle(right.angle[3] - target.angle - c::<T>(PI)),
     ])
 }
 
@@ -112,9 +120,18 @@ pub fn lock_jacobian<T: Real>(
     z: &ChainVector<T>,
     zd: &ChainVector<T>,
 ) -> LockJacobian<T> {
-    let q: RobotVector<T> = segment(z, 0);
+    let kin = Kinematics::new(p, &segment(z, 0));
+    lock_jacobian_of(p, &kin, &TargetFrame::new(&segment(z, 9)), zd)
+}
+
+/// [`lock_jacobian`] from the robot's and the target's frames already evaluated at `z`.
+pub fn lock_jacobian_of<T: Real>(
+    p: &Params<T>,
+    kin: &Kinematics<T>,
+    target: &TargetFrame<T>,
+    zd: &ChainVector<T>,
+) -> LockJacobian<T> {
     let qd: RobotVector<T> = segment(zd, 0);
-    let qt: TargetVector<T> = segment(z, 9);
     let qtd: TargetVector<T> = segment(zd, 9);
     let mut jacobian = SMatrix::<T, 6, 12>::zeros();
     let mut bias = LockVector::zeros();
@@ -123,19 +140,19 @@ pub fn lock_jacobian<T: Real>(
         (Side::Right, p.grip_right_offset()),
     ];
     for (row, (side, grip)) in [0usize, 3].into_iter().zip(sides) {
-        let arm = ArmFrame::new(p, &q, side);
+        let arm = kin.arm(side);
         let ee = arm.end_effector();
         jacobian
             .fixed_view_mut::<2, 9>(row, 0)
             .copy_from(&arm.point_jacobian(3, &ee));
         jacobian
             .fixed_view_mut::<2, 3>(row, 9)
-            .copy_from(&(-target_point_jacobian(&qt, &grip)));
+            .copy_from(&(-target.point_jacobian(&grip)));
         jacobian
             .fixed_view_mut::<1, 9>(row + 2, 0)
             .copy_from(&angular_jacobian(side, 3));
         jacobian[(row + 2, 11)] = -T::one();
-        let a = arm.point_bias(&arm_rates(&qd, side), 3, &ee) - target_point_bias(&qt, &qtd, &grip);
+        let a = arm.point_bias(&arm_rates(&qd, side), 3, &ee) - target.point_bias(qtd.z, &grip);
         bias[row] = a.x;
         bias[row + 1] = a.y;
     }

@@ -8,9 +8,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector2};
 
-use super::kinematics::{
-    angular_jacobian, arm_rates, ArmFrame, Kinematics, RobotVector, Side, TH0,
-};
+use super::kinematics::{arm_rates, perp, ArmFrame, Kinematics, RobotVector, Side, TH0};
 use super::params::Params;
 use crate::real::Real;
 
@@ -54,25 +52,62 @@ pub fn free_floating<T: Real>(
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
 ) -> FreeFloating<T> {
+    free_floating_of(p, &Kinematics::new(p, q), qd)
+}
+
+/// [`free_floating`] from kinematics already evaluated at `q`.
+///
+/// An arm's links move with the carrier's three coordinates and the arm's own three
+/// joints only, so each arm's bodies are accumulated on those six coordinates (a 6x6
+/// lower triangle, 21 entries instead of 45) and added to `M` once: the two arms do not
+/// couple (`M`'s left-right block is zero).
+pub fn free_floating_of<T: Real>(
+    p: &Params<T>,
+    kin: &Kinematics<T>,
+    qd: &RobotVector<T>,
+) -> FreeFloating<T> {
     let mut mass = RobotMatrix::zeros();
     let mut bias = RobotVector::zeros();
     // Carrier: its centroid is (x0, y0), its angle th0.
     mass[(0, 0)] = p.carrier_mass;
     mass[(1, 1)] = p.carrier_mass;
     mass[(TH0, TH0)] = p.carrier_inertia;
-    let kin = Kinematics::new(p, q);
     for side in [Side::Left, Side::Right] {
         let frame = kin.arm(side);
         let rates = arm_rates(qd, side);
+        let j = side.first_joint();
+        // The arm's coordinates: x0, y0, th0, then its joints (ascending, so a lower
+        // triangle maps onto the lower triangle).
+        let coords = [0, 1, TH0, j, j + 1, j + 2];
+        let mut block = SMatrix::<T, 6, 6>::zeros();
+        let mut arm_bias = SVector::<T, 6>::zeros();
         for k in 1..=3 {
             let link = &p.links[side.first_link() + k - 1];
             let r = frame.point(k, &p.com_offset(side.first_link() + k - 1));
-            let jv = frame.point_jacobian(k, &r);
-            let jw = angular_jacobian::<T>(side, k).transpose();
-            let (vx, vy) = (jv.row(0).transpose(), jv.row(1).transpose());
-            add_body(&mut mass, link.mass, &vx, &vy, link.inertia, &jw);
+            // The body's Jacobian rows on the arm's coordinates: x0 and y0 move it as a
+            // whole, th0 and joints 1..k turn it about their pivots (`point_jacobian`).
+            let (mut vx, mut vy, mut jw) = (
+                SVector::<T, 6>::zeros(),
+                SVector::<T, 6>::zeros(),
+                SVector::<T, 6>::zeros(),
+            );
+            vx[0] = T::one();
+            vy[1] = T::one();
+            for (i, pivot) in frame.pivot.iter().take(k + 1).enumerate() {
+                let lever = perp(&(r - pivot));
+                vx[2 + i] = lever.x;
+                vy[2 + i] = lever.y;
+                jw[2 + i] = T::one();
+            }
+            add_body(&mut block, link.mass, &vx, &vy, link.inertia, &jw);
             let a = frame.point_bias(&rates, k, &r);
-            bias += (vx * a.x + vy * a.y) * link.mass;
+            arm_bias += (vx * a.x + vy * a.y) * link.mass;
+        }
+        for (a, &ca) in coords.iter().enumerate() {
+            bias[ca] += arm_bias[a];
+            for (b, &cb) in coords.iter().enumerate().take(a + 1) {
+                mass[(ca, cb)] += block[(a, b)];
+            }
         }
     }
     mass.fill_upper_triangle_with_lower_triangle();

@@ -284,15 +284,53 @@ pub fn angular_jacobian<T: Real>(side: Side, k: usize) -> SMatrix<T, 1, 9> {
     row
 }
 
+/// The target as a body of its own at pose `qt`, its rotation evaluated once (the
+/// plant's view; the controller's reduced model takes the target's rotation from link 3).
+#[derive(Clone, Copy, Debug)]
+pub struct TargetFrame<T: Real> {
+    /// Centre of mass `(xt, yt)`.
+    pub origin: Vector2<T>,
+    /// Angle `tht`.
+    pub angle: T,
+    /// `(cos tht, sin tht)`.
+    pub axis: Vector2<T>,
+}
+
+impl<T: Real> TargetFrame<T> {
+    /// The frame at `qt = [xt, yt, tht]`.
+    pub fn new(qt: &TargetVector<T>) -> Self {
+        Self {
+            origin: Vector2::new(qt.x, qt.y),
+            angle: qt.z,
+            axis: unit(qt.z),
+        }
+    }
+
+    /// World position of the point at body offset `b`.
+    pub fn point(&self, b: &Vector2<T>) -> Vector2<T> {
+        self.origin + rotate_by(&self.axis, b)
+    }
+
+    /// Jacobian (2x3) of the point at body offset `b` with respect to `qt`.
+    pub fn point_jacobian(&self, b: &Vector2<T>) -> SMatrix<T, 2, 3> {
+        let lever = perp(&rotate_by(&self.axis, b));
+        SMatrix::<T, 2, 3>::new(T::one(), T::zero(), lever.x, T::zero(), T::one(), lever.y)
+    }
+
+    /// Acceleration bias of the point at body offset `b` at angular rate `w` (centripetal).
+    pub fn point_bias(&self, w: T, b: &Vector2<T>) -> Vector2<T> {
+        -rotate_by(&self.axis, b) * (w * w)
+    }
+}
+
 /// A point fixed in the target at body offset `b`: world position.
 pub fn target_point<T: Real>(qt: &TargetVector<T>, b: &Vector2<T>) -> Vector2<T> {
-    Vector2::new(qt.x, qt.y) + rotate(qt.z, b)
+    TargetFrame::new(qt).point(b)
 }
 
 /// Jacobian (2x3) of the target point at body offset `b` with respect to `qt`.
 pub fn target_point_jacobian<T: Real>(qt: &TargetVector<T>, b: &Vector2<T>) -> SMatrix<T, 2, 3> {
-    let lever = perp(&rotate(qt.z, b));
-    SMatrix::<T, 2, 3>::new(T::one(), T::zero(), lever.x, T::zero(), T::one(), lever.y)
+    TargetFrame::new(qt).point_jacobian(b)
 }
 
 /// Acceleration bias of the target point at body offset `b` (centripetal).
@@ -301,7 +339,7 @@ pub fn target_point_bias<T: Real>(
     qtd: &TargetVector<T>,
     b: &Vector2<T>,
 ) -> Vector2<T> {
-    -rotate(qt.z, b) * (qtd.z * qtd.z)
+    TargetFrame::new(qt).point_bias(qtd.z, b)
 }
 
 /// Body offsets of the target's special points.

@@ -2,25 +2,28 @@
 //! by the six lock constraints through Lagrange multipliers.
 //!
 //! `Mz z'' + hz = Q + A^T lambda`, `A z'' = -A' z'`, solved as one KKT system every
-//! evaluation, so the gripper loads `lambda` come out as numbers. Integration is RK4 with
+//! evaluation (range-space method over the system's block structure, [`metric`]), so the
+//! gripper loads `lambda` come out as numbers. Integration is RK4 with
 //! the torques held over the control step, followed by a mass-weighted projection of
 //! positions and velocities back onto the lock manifold (which leaves momentum untouched).
 //! This formulation shares no code with the controller's reduced model (velocity map,
 //! Schur complement, task space): the tests compare the two.
 
 use controller::model::closure::{
-    close_from_left, lock_jacobian, lock_residual, ChainVector, Elbow, LockVector, ModelError,
+    close_from_left, lock_jacobian, lock_jacobian_of, lock_residual, lock_residual_of, ChainVector,
+    Elbow, LockVector, ModelError,
 };
-use controller::model::dynamics::{free_floating, robot_bodies};
-use controller::model::kinematics::{cross, perp, rotate, target_point, target_point_jacobian};
+use controller::model::dynamics::{free_floating_of, robot_bodies};
+use controller::model::kinematics::{cross, perp, rotate_by, unrotate_by, Kinematics, TargetFrame};
 use controller::model::{Params, RobotVector, TargetVector};
-use nalgebra::{SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
+use std::ops::SubAssign;
 
 use crate::world::actuators::JointFriction;
+use metric::LockMetric;
 
-/// 12x12 matrix over `z = [q, qt]`.
-pub type ChainMatrix = SMatrix<f64, 12, 12>;
+mod metric;
 
 pub use crate::world::contact::{Environment, JackForce};
 
@@ -137,39 +140,37 @@ pub struct Plant {
     zd: ChainVector<f64>,
     t: f64,
     last: Option<Acceleration>,
+    /// The lock metric at `z`, once factored (by the projection).
+    metric: Option<LockMetric>,
 }
 
-/// Block-diagonal `Mz = diag(M(q), mt, mt, It)` and `hz = [C q', 0]`.
-fn chain_mass_and_bias(
-    p: &Params<f64>,
-    z: &ChainVector<f64>,
-    zd: &ChainVector<f64>,
-) -> (ChainMatrix, ChainVector<f64>) {
-    let q: RobotVector<f64> = z.fixed_rows::<9>(0).into_owned();
-    let qd: RobotVector<f64> = zd.fixed_rows::<9>(0).into_owned();
-    let ff = free_floating(p, &q, &qd);
-    let mut m = ChainMatrix::zeros();
-    m.fixed_view_mut::<9, 9>(0, 0).copy_from(&ff.mass);
-    m[(9, 9)] = p.target_mass;
-    m[(10, 10)] = p.target_mass;
-    m[(11, 11)] = p.target_inertia;
-    let mut h = ChainVector::zeros();
-    h.fixed_rows_mut::<9>(0).copy_from(&ff.bias);
-    (m, h)
+/// Every body's rotation at one configuration, evaluated once and shared by the mass
+/// matrix, the locks and the contact of that evaluation.
+#[derive(Clone, Copy, Debug)]
+struct Frames {
+    robot: Kinematics<f64>,
+    target: TargetFrame<f64>,
 }
 
-/// `M^-1 A^T (A M^-1 A^T)^-1 r`: the mass-weighted minimal correction that removes the
-/// constraint-space quantity `r` (a position residual or a velocity `A z'`).
-fn mass_weighted_correction(
-    m: &ChainMatrix,
-    a: &SMatrix<f64, 6, 12>,
-    r: &LockVector<f64>,
-) -> Result<(ChainVector<f64>, LockVector<f64>), PlantError> {
-    let chol = m.cholesky().ok_or(PlantError::Singular)?;
-    let minv_at = chol.solve(&a.transpose());
-    let s = a * minv_at;
-    let mu = s.cholesky().ok_or(PlantError::Singular)?.solve(r);
-    Ok((minv_at * mu, mu))
+impl Frames {
+    fn new(p: &Params<f64>, z: &ChainVector<f64>) -> Self {
+        Self {
+            robot: Kinematics::new(p, &z.fixed_rows::<9>(0).into_owned()),
+            target: TargetFrame::new(&z.fixed_rows::<3>(9).into_owned()),
+        }
+    }
+
+    /// The carrier's axis `(cos th0, sin th0)`.
+    fn carrier_axis(&self) -> Vector2<f64> {
+        self.robot.left.axis[0]
+    }
+
+    /// The lock metric here (the velocities do not enter).
+    fn metric(&self, p: &Params<f64>) -> Result<LockMetric, PlantError> {
+        let mass = free_floating_of(p, &self.robot, &RobotVector::zeros()).mass;
+        let a = lock_jacobian_of(p, &self.robot, &self.target, &ChainVector::zeros()).jacobian;
+        LockMetric::new(p, &mass, &a)
+    }
 }
 
 impl Plant {
@@ -209,12 +210,13 @@ impl Plant {
             zd,
             t: 0.0,
             last: None,
+            metric: None,
         };
         let before = plant.invariants();
-        let (m, _) = chain_mass_and_bias(p, &z, &zd);
-        let lock = lock_jacobian(p, &z, &zd);
-        let (dv, impulse) = mass_weighted_correction(&m, &lock.jacobian, &(lock.jacobian * zd))?;
+        let metric = Frames::new(p, &z).metric(p)?;
+        let (dv, impulse) = metric.correction(&(metric.a * zd));
         plant.zd -= dv;
+        plant.metric = Some(metric);
         let after = plant.invariants();
         let corr = closed.fixed_rows::<3>(6) - q.fixed_rows::<3>(6);
         Ok((
@@ -242,6 +244,7 @@ impl Plant {
             zd,
             t: 0.0,
             last: None,
+            metric: None,
         };
         plant.project()?;
         Ok(plant)
@@ -290,18 +293,21 @@ impl Plant {
 
     /// Contact of the plug with the jack at a state.
     pub fn contact(&self, z: &ChainVector<f64>, zd: &ChainVector<f64>) -> Contact {
+        self.contact_at(&Frames::new(&self.config.params, z), z, zd)
+    }
+
+    fn contact_at(&self, frames: &Frames, z: &ChainVector<f64>, zd: &ChainVector<f64>) -> Contact {
         let p = &self.config.params;
         let env = &self.config.environment;
-        let th0 = z[2];
         let o0 = Vector2::new(z[0], z[1]);
-        let qt: TargetVector<f64> = z.fixed_rows::<3>(9).into_owned();
+        let u0 = frames.carrier_axis();
         let qtd: TargetVector<f64> = zd.fixed_rows::<3>(9).into_owned();
-        let tip_w = target_point(&qt, &p.plug_offset());
-        let v_tip = target_point_jacobian(&qt, &p.plug_offset()) * qtd;
+        let tip_w = frames.target.point(&p.plug_offset());
+        let v_tip = frames.target.point_jacobian(&p.plug_offset()) * qtd;
         // Velocity of the carrier's material point under the tip.
         let v_cp = Vector2::new(zd[0], zd[1]) + perp(&(tip_w - o0)) * zd[2];
-        let tip = rotate(-th0, &(tip_w - o0));
-        let rate = rotate(-th0, &(v_tip - v_cp));
+        let tip = unrotate_by(&u0, &(tip_w - o0));
+        let rate = unrotate_by(&u0, &(v_tip - v_cp));
         let depth = env.mouth - tip.y;
         let parts = env.force(depth, -rate.y);
         Contact {
@@ -315,16 +321,20 @@ impl Plant {
 
     /// Generalized force of the contact pair: `f` on the plug tip, `-f` on the carrier at
     /// the same point (an internal force: momentum is conserved through contact).
-    fn contact_force(&self, z: &ChainVector<f64>, contact: &Contact) -> ChainVector<f64> {
+    fn contact_force(
+        &self,
+        frames: &Frames,
+        z: &ChainVector<f64>,
+        contact: &Contact,
+    ) -> ChainVector<f64> {
         let mut q = ChainVector::zeros();
         if contact.force == 0.0 {
             return q;
         }
         let p = &self.config.params;
-        let qt: TargetVector<f64> = z.fixed_rows::<3>(9).into_owned();
-        let f = rotate(z[2], &Vector2::new(0.0, contact.force));
-        let tip_w = target_point(&qt, &p.plug_offset());
-        let on_target = target_point_jacobian(&qt, &p.plug_offset()).transpose() * f;
+        let f = rotate_by(&frames.carrier_axis(), &Vector2::new(0.0, contact.force));
+        let tip_w = frames.target.point(&p.plug_offset());
+        let on_target = frames.target.point_jacobian(&p.plug_offset()).transpose() * f;
         q.fixed_rows_mut::<3>(9).copy_from(&on_target);
         let lever = tip_w - Vector2::new(z[0], z[1]);
         q[0] = -f.x;
@@ -340,34 +350,49 @@ impl Plant {
         zd: &ChainVector<f64>,
         tau: &[f64; 7],
     ) -> Result<Acceleration, PlantError> {
+        self.evaluate(z, zd, tau, None)
+    }
+
+    /// [`Plant::acceleration`], with the lock metric at `z` if it is already factored.
+    fn evaluate(
+        &self,
+        z: &ChainVector<f64>,
+        zd: &ChainVector<f64>,
+        tau: &[f64; 7],
+        metric: Option<&LockMetric>,
+    ) -> Result<Acceleration, PlantError> {
         let p = &self.config.params;
-        let (m, h) = chain_mass_and_bias(p, z, zd);
-        let lock = lock_jacobian(p, z, zd);
-        let contact = self.contact(z, zd);
-        let mut force = self.contact_force(z, &contact);
+        let frames = Frames::new(p, z);
+        let ff = free_floating_of(p, &frames.robot, &zd.fixed_rows::<9>(0).into_owned());
+        let lock = lock_jacobian_of(p, &frames.robot, &frames.target, zd);
+        let factored;
+        let metric = match metric {
+            Some(m) => m,
+            None => {
+                factored = LockMetric::new(p, &ff.mass, &lock.jacobian)?;
+                &factored
+            }
+        };
+        let contact = self.contact_at(&frames, z, zd);
+        let mut rhs = self.contact_force(&frames, z, &contact);
         for (i, t) in tau.iter().enumerate() {
-            force[2 + i] += t;
+            rhs[2 + i] += t;
         }
         if self.config.friction.any() {
             for j in 0..6 {
-                force[3 + j] += self.config.friction.torque(j, zd[3 + j]);
+                rhs[3 + j] += self.config.friction.torque(j, zd[3 + j]);
             }
         }
-        let mut kkt = SMatrix::<f64, 18, 18>::zeros();
-        kkt.fixed_view_mut::<12, 12>(0, 0).copy_from(&m);
-        kkt.fixed_view_mut::<12, 6>(0, 12)
-            .copy_from(&(-lock.jacobian.transpose()));
-        kkt.fixed_view_mut::<6, 12>(12, 0).copy_from(&lock.jacobian);
-        let mut rhs = SVector::<f64, 18>::zeros();
-        rhs.fixed_rows_mut::<12>(0).copy_from(&(force - h));
-        rhs.fixed_rows_mut::<6>(12).copy_from(&(-lock.bias));
-        let sol = kkt.lu().solve(&rhs).ok_or(PlantError::Singular)?;
-        if !sol.iter().all(|v| v.is_finite()) {
+        rhs.fixed_rows_mut::<9>(0).sub_assign(&ff.bias);
+        let free = metric.mass_solve(&rhs);
+        let lambda = -metric.s_solve(&(lock.bias + metric.a * free));
+        let zdd = free + metric.minv_at(&lambda);
+        if !(zdd.iter().chain(lambda.iter()).all(|v| v.is_finite())) {
             return Err(PlantError::Singular);
         }
         Ok(Acceleration {
-            zdd: sol.fixed_rows::<12>(0).into_owned(),
-            lambda: sol.fixed_rows::<6>(12).into_owned(),
+            zdd,
+            lambda,
             contact,
         })
     }
@@ -376,18 +401,18 @@ impl Plant {
     /// steps, then velocities exactly), mass-weighted.
     fn project(&mut self) -> Result<(), PlantError> {
         let p = self.config.params;
+        let mut frames = Frames::new(&p, &self.z);
         for _ in 0..4 {
-            let g = self.lock_residual();
+            let g = lock_residual_of(&p, &frames.robot, &frames.target);
             if g.amax() < 1e-14 {
                 break;
             }
-            let (m, _) = chain_mass_and_bias(&p, &self.z, &self.zd);
-            let a = lock_jacobian(&p, &self.z, &self.zd).jacobian;
-            self.z -= mass_weighted_correction(&m, &a, &g)?.0;
+            self.z -= frames.metric(&p)?.correction(&g).0;
+            frames = Frames::new(&p, &self.z);
         }
-        let (m, _) = chain_mass_and_bias(&p, &self.z, &self.zd);
-        let a = lock_jacobian(&p, &self.z, &self.zd).jacobian;
-        self.zd -= mass_weighted_correction(&m, &a, &(a * self.zd))?.0;
+        let metric = frames.metric(&p)?;
+        self.zd -= metric.correction(&(metric.a * self.zd)).0;
+        self.metric = Some(metric);
         Ok(())
     }
 
@@ -406,7 +431,8 @@ impl Plant {
         let h = duration / f64::from(n);
         for _ in 0..n {
             let (z0, v0) = (self.z, self.zd);
-            let k1 = self.acceleration(&z0, &v0, tau)?;
+            // The metric depends on the configuration only: the projection's serves k1.
+            let k1 = self.evaluate(&z0, &v0, tau, self.metric.as_ref())?;
             let (z1, v1) = (z0 + v0 * (h / 2.0), v0 + k1.zdd * (h / 2.0));
             let k2 = self.acceleration(&z1, &v1, tau)?;
             let (z2, v2) = (z0 + v1 * (h / 2.0), v0 + k2.zdd * (h / 2.0));
