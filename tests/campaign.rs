@@ -241,3 +241,95 @@ fn four_shards_merge_into_the_unsharded_campaign_byte_for_byte_and_a_replay_matc
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn a_correlated_group_draws_the_stated_sigmas_and_correlation_and_is_checked() {
+    use sim_host::campaign::config::Correlated;
+    let group = |rho: f64| Correlated {
+        keys: vec!["a".into(), "b".into()],
+        mean: Some(vec![75.0, 10.0]),
+        sigma: vec![3.75, 0.5],
+        correlation: vec![vec![1.0, rho], vec![rho, 1.0]],
+        min: None,
+        max: None,
+    };
+    let n = 40_000;
+    let mut rng = StdRng::seed_from_u64(3);
+    let g = group(0.8);
+    let xs: Vec<Vec<f64>> = (0..n)
+        .map(|_| g.draw(&mut rng, &[0.0, 0.0]).unwrap())
+        .collect();
+    let a: Vec<f64> = xs.iter().map(|x| x[0]).collect();
+    let b: Vec<f64> = xs.iter().map(|x| x[1]).collect();
+    let ((ma, sa), (mb, sb)) = (stats(&a), stats(&b));
+    let r = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - ma) * (y - mb))
+        .sum::<f64>()
+        / (n as f64 * sa * sb);
+    assert!(
+        (ma - 75.0).abs() < 4.0 * 3.75 / (n as f64).sqrt(),
+        "mean {ma}"
+    );
+    assert!(
+        (sa / 3.75 - 1.0).abs() < 0.02 && (sb / 0.5 - 1.0).abs() < 0.02,
+        "{sa} {sb}"
+    );
+    // The standard error of r near 0.8 is (1 - r^2)/sqrt(n) = 0.0018.
+    assert!((r - 0.8).abs() < 0.01, "correlation {r}");
+    // Truncation rejects the whole vector: inside the box.
+    let boxed = Correlated {
+        min: Some(vec![72.0, 9.5]),
+        max: Some(vec![78.0, 10.5]),
+        ..group(0.8)
+    };
+    assert!((0..2000).all(|_| {
+        let x = boxed.draw(&mut rng, &[0.0, 0.0]).unwrap();
+        (72.0..=78.0).contains(&x[0]) && (9.5..=10.5).contains(&x[1])
+    }));
+    // Not positive definite, not symmetric, no unit diagonal: refused, naming the group.
+    for bad in [group(1.0), group(1.5)] {
+        let e = bad.draw(&mut rng, &[0.0, 0.0]).unwrap_err();
+        assert!(e.contains("correlated group [a, b]"), "{e}");
+    }
+    let mut asym = group(0.5);
+    asym.correlation[0][1] = 0.4;
+    assert!(asym
+        .draw(&mut rng, &[0.0, 0.0])
+        .unwrap_err()
+        .contains("symmetric"));
+}
+
+#[test]
+fn a_campaign_with_a_correlated_group_sets_its_keys_and_refuses_a_key_dispersed_twice() {
+    let text = r#"
+name = "t"
+runs = 4
+seed = 1
+duration = 0.01
+[[correlated]]
+keys = ["plant.params.target_mass", "plant.params.target_inertia"]
+sigma = [3.75, 0.5]
+correlation = [[1.0, 0.8], [0.8, 1.0]]
+"#;
+    let c = Campaign::from_text(text, Path::new(".")).unwrap();
+    assert_eq!(
+        c.keys(),
+        ["plant.params.target_mass", "plant.params.target_inertia"]
+    );
+    let (_, values, s) = c.scenario(2).unwrap();
+    assert_eq!(
+        values,
+        [s.plant.params.target_mass, s.plant.params.target_inertia]
+    );
+    assert!(values[0] != 75.0 && values[1] != 10.0);
+    let twice = format!(
+        "{text}[[dispersion]]\nkind = \"uniform\"\nkey = \"plant.params.target_mass\"\nmin = 70.0\nmax = 80.0\n"
+    );
+    let e = Campaign::from_text(&twice, Path::new(".")).unwrap_err();
+    assert!(
+        e.contains("`plant.params.target_mass` is dispersed twice"),
+        "{e}"
+    );
+}

@@ -174,6 +174,105 @@ impl Distribution1 {
     }
 }
 
+/// Normal dispersions of several keys drawn together: `x = mean + diag(sigma) L w`, with
+/// `L L^T = correlation` (Cholesky) and `w` standard normal, so that `x_i` has standard
+/// deviation `sigma_i` and `corr(x_i, x_j) = correlation[i][j]`; truncated to the box
+/// `[min, max]` by rejecting the whole draw (which keeps the correlation structure inside
+/// the box).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Correlated {
+    /// Scenario keys (`[*]` allowed, as for a single dispersion).
+    pub keys: Vec<String>,
+    /// Means (default: the base scenario's values).
+    pub mean: Option<Vec<f64>>,
+    /// Standard deviations.
+    pub sigma: Vec<f64>,
+    /// Correlation matrix: symmetric, unit diagonal, positive definite.
+    pub correlation: Vec<Vec<f64>>,
+    /// Lower truncation per key.
+    pub min: Option<Vec<f64>>,
+    /// Upper truncation per key.
+    pub max: Option<Vec<f64>>,
+}
+
+impl Correlated {
+    fn name(&self) -> String {
+        format!("correlated group [{}]", self.keys.join(", "))
+    }
+
+    /// The Cholesky factor of the correlation matrix, after checking the group.
+    fn factor(&self) -> Result<nalgebra::DMatrix<f64>, String> {
+        let n = self.keys.len();
+        let bad = |m: &str| Err(format!("{}: {m}", self.name()));
+        if n < 2 {
+            return bad("a group needs at least two keys");
+        }
+        let len_ok = |v: &Option<Vec<f64>>| v.as_ref().is_none_or(|v| v.len() == n);
+        if self.sigma.len() != n || !len_ok(&self.mean) || !len_ok(&self.min) || !len_ok(&self.max)
+        {
+            return bad("`sigma` (and `mean`, `min`, `max` if given) need one value per key");
+        }
+        if self.sigma.iter().any(|s| !(s.is_finite() && *s >= 0.0))
+            || self.mean.iter().flatten().any(|m| !m.is_finite())
+        {
+            return bad("sigma must be finite and >= 0, mean finite");
+        }
+        let lo = self
+            .min
+            .clone()
+            .unwrap_or_else(|| vec![f64::NEG_INFINITY; n]);
+        let hi = self.max.clone().unwrap_or_else(|| vec![f64::INFINITY; n]);
+        if lo.iter().zip(&hi).any(|(a, b)| !(a < b)) {
+            return bad("min must be < max for every key");
+        }
+        if self.correlation.len() != n || self.correlation.iter().any(|r| r.len() != n) {
+            return bad("`correlation` must be an n x n matrix, n = the number of keys");
+        }
+        let c = nalgebra::DMatrix::from_fn(n, n, |i, j| self.correlation[i][j]);
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (c[(i, j)], c[(j, i)]);
+                if !(a.is_finite() && a == b && a.abs() <= 1.0) || (i == j && a != 1.0) {
+                    return bad(
+                        "`correlation` must be symmetric with a unit diagonal and |r| <= 1",
+                    );
+                }
+            }
+        }
+        match c.cholesky() {
+            Some(l) => Ok(l.unpack()),
+            None => bad("`correlation` is not positive definite"),
+        }
+    }
+
+    /// One draw of the group; `base` are the keys' values in the base scenario.
+    pub fn draw(&self, rng: &mut StdRng, base: &[f64]) -> Result<Vec<f64>, String> {
+        let l = self.factor()?;
+        let n = self.keys.len();
+        let mean = self.mean.clone().unwrap_or_else(|| base.to_vec());
+        let inside = |x: &[f64]| {
+            (0..n).all(|i| {
+                self.min.as_ref().is_none_or(|m| x[i] >= m[i])
+                    && self.max.as_ref().is_none_or(|m| x[i] <= m[i])
+            })
+        };
+        for _ in 0..=MAX_REJECTIONS {
+            let w: Vec<f64> = (0..n).map(|_| StandardNormal.sample(rng)).collect();
+            let x: Vec<f64> = (0..n)
+                .map(|i| mean[i] + self.sigma[i] * (0..=i).map(|k| l[(i, k)] * w[k]).sum::<f64>())
+                .collect();
+            if inside(&x) {
+                return Ok(x);
+            }
+        }
+        Err(format!(
+            "{}: the truncation box holds almost no mass",
+            self.name()
+        ))
+    }
+}
+
 /// The campaign file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -200,6 +299,9 @@ pub struct CampaignConfig {
     /// The dispersions.
     #[serde(default)]
     pub dispersion: Vec<Distribution1>,
+    /// Groups of keys dispersed together with correlations (drawn after `dispersion`).
+    #[serde(default)]
+    pub correlated: Vec<Correlated>,
 }
 
 fn default_laws() -> Vec<String> {
@@ -376,6 +478,23 @@ impl Campaign {
             d.check()?;
             get(&mut t, d.key())?;
         }
+        for g in &config.correlated {
+            g.factor()?;
+            for k in &g.keys {
+                get(&mut t, k)?;
+            }
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for k in config.dispersion.iter().map(Distribution1::key).chain(
+            config
+                .correlated
+                .iter()
+                .flat_map(|g| g.keys.iter().map(String::as_str)),
+        ) {
+            if !seen.insert(k) {
+                return Err(format!("campaign: scenario key `{k}` is dispersed twice"));
+            }
+        }
         let campaign = Self {
             config,
             base,
@@ -386,7 +505,17 @@ impl Campaign {
         Ok(campaign)
     }
 
-    /// Run `i`: its seed, its dispersed values (in dispersion order) and its scenario.
+    /// Every dispersed key, in draw order: the single dispersions, then each group's keys.
+    pub fn keys(&self) -> Vec<String> {
+        self.config
+            .dispersion
+            .iter()
+            .map(|d| d.key().to_owned())
+            .chain(self.config.correlated.iter().flat_map(|g| g.keys.clone()))
+            .collect()
+    }
+
+    /// Run `i`: its seed, its dispersed values (in [`Campaign::keys`] order) and its scenario.
     /// The scenario's noise seed is the run's seed.
     pub fn scenario(&self, i: u64) -> Result<(u64, Vec<f64>, Scenario), String> {
         let seed = run_seed(self.config.seed, i);
@@ -398,6 +527,17 @@ impl Campaign {
             let v = d.draw(&mut rng, base)?;
             set(&mut t, d.key(), v)?;
             values.push(get(&mut t, d.key())?);
+        }
+        for g in &self.config.correlated {
+            let base = g
+                .keys
+                .iter()
+                .map(|k| get(&mut t, k))
+                .collect::<Result<Vec<_>, _>>()?;
+            for (k, v) in g.keys.iter().zip(g.draw(&mut rng, &base)?) {
+                set(&mut t, k, v)?;
+                values.push(get(&mut t, k)?);
+            }
         }
         let mut s: Scenario = t
             .try_into()

@@ -168,14 +168,6 @@ fn fly_law(
     })
 }
 
-fn keys(c: &Campaign) -> Vec<String> {
-    c.config
-        .dispersion
-        .iter()
-        .map(|d| d.key().to_owned())
-        .collect()
-}
-
 fn sort(c: &Campaign, rows: &mut [RunRow]) {
     let order = |name: &str| c.config.controllers.iter().position(|l| l == name);
     rows.sort_by(|a, b| {
@@ -191,7 +183,7 @@ pub fn summary_of(c: &Campaign, rows: &[RunRow]) -> CampaignSummary {
         &c.config.name,
         c.config.runs,
         c.config.confidence,
-        &keys(c),
+        &c.keys(),
         &c.config.controllers,
         rows,
         c.config.worst,
@@ -214,7 +206,7 @@ fn write_rows(c: &Campaign, dir: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>,
     write_text(&dir.join("base.toml"), &c.base.to_toml())?;
     let runs = dir.join("runs.csv");
     let f = std::fs::File::create(&runs).map_err(|e| format!("{}: {e}", runs.display()))?;
-    record::write(&keys(c), rows, std::io::BufWriter::new(f))?;
+    record::write(&c.keys(), rows, std::io::BufWriter::new(f))?;
     Ok(vec![dir.join("campaign.toml"), runs])
 }
 
@@ -255,7 +247,7 @@ fn write_figures(
             Vec::new()
         };
         files.extend(
-            figures::write(dir, &ls.controller, &keys(c), &mine, &worst, &traces)
+            figures::write(dir, &ls.controller, &c.keys(), &mine, &worst, &traces)
                 .map_err(|e| e.to_string())?,
         );
     }
@@ -358,7 +350,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Campaign, CampaignSummary)
     };
     let c = Campaign::load(&first.join("campaign.toml"))?;
     let (cfg0, base0) = (text(first, "campaign.toml")?, text(first, "base.toml")?);
-    let keys = keys(&c);
+    let keys = c.keys();
     let mut rows = Vec::new();
     for d in dirs {
         if text(d, "campaign.toml")? != cfg0 || text(d, "base.toml")? != base0 {
@@ -432,7 +424,7 @@ pub fn replay(c: &Campaign, i: u64, name: &str, out: &Path) -> Result<RunRow, St
 /// The row of run `i` with `law` in a `runs.csv`.
 pub fn find_row(c: &Campaign, runs_csv: &Path, i: u64, name: &str) -> Result<RunRow, String> {
     let f = std::fs::File::open(runs_csv).map_err(|e| format!("{}: {e}", runs_csv.display()))?;
-    record::read(&keys(c), std::io::BufReader::new(f))?
+    record::read(&c.keys(), std::io::BufReader::new(f))?
         .into_iter()
         .find(|r| r.run == i && r.controller == name)
         .ok_or_else(|| format!("{}: no row for run {i} ({name})", runs_csv.display()))
