@@ -226,7 +226,7 @@ fn the_controller_survives_force_nan_bursts_and_steps_and_keeps_a_finite_estimat
             qd: [0.0; 9],
             fe,
         });
-        let tel = out.telemetry.contact;
+        let tel = c.telemetry().contact;
         if out
             .status
             .faults

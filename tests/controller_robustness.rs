@@ -173,18 +173,18 @@ fn an_initial_error_outside_the_funnel_widens_mu0_or_is_clamped_as_configured() 
             f.q[5] -= 0.05;
             last = Some(c.step(&f));
         }
-        last.unwrap()
+        (last.unwrap(), c.telemetry().mu)
     };
     let mut widen = Controller::new(cfg).unwrap();
-    let out = far(&mut widen);
+    let (out, mu) = far(&mut widen);
     assert!(out.status.faults.contains(Faults::FUNNEL_WIDENED));
-    assert!(out.telemetry.mu > 0.02 && out.status.funnel_margin > 0.0);
+    assert!(mu > 0.02 && out.status.funnel_margin > 0.0);
     cfg.funnel.initial_policy = InitialFunnelPolicy::Clamp;
     let mut clamp = Controller::new(cfg).unwrap();
-    let out = far(&mut clamp);
+    let (out, mu) = far(&mut clamp);
     assert!(!out.status.faults.contains(Faults::FUNNEL_WIDENED));
     assert!(out.status.faults.contains(Faults::FUNNEL_EDGE));
-    assert_eq!(out.telemetry.mu, 0.02);
+    assert_eq!(mu, 0.02);
 }
 
 #[test]

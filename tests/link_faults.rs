@@ -85,7 +85,7 @@ fn a_cut_link_puts_the_controller_in_safe_mode_within_the_watchdog_time() {
             &mut self,
             k: u64,
             s: &controller::Sensors<f64>,
-        ) -> Result<controller::Output<f64>, String> {
+        ) -> Result<sim_host::closed_loop::Reply, String> {
             let out = self.link.exchange(k, s)?;
             let node = self.link.transport().node();
             self.modes

@@ -7,8 +7,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use controller::{Controller, LawKind, Output, Sensors};
-use sim_host::closed_loop::{fly, Endpoint};
+use controller::{Controller, LawKind, Sensors};
+use sim_host::closed_loop::{fly, Endpoint, Reply};
 use sim_host::scenario::Scenario;
 
 struct Counting;
@@ -44,12 +44,15 @@ static GLOBAL: Counting = Counting;
 struct Armed(Controller<f64>, usize);
 
 impl Endpoint for Armed {
-    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String> {
+    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Reply, String> {
         ARMED.with(|a| a.set(true));
-        let out = self.0.step(sensors);
+        let output = self.0.step(sensors);
         ARMED.with(|a| a.set(false));
         self.1 += 1;
-        Ok(out)
+        Ok(Reply {
+            output,
+            telemetry: *self.0.telemetry(),
+        })
     }
 }
 

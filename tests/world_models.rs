@@ -13,7 +13,7 @@ use controller::{Controller, Sensors};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-use sim_host::closed_loop::{fly, InProcess, RunRecord};
+use sim_host::closed_loop::{fly, InProcess, Reply, RunRecord};
 use sim_host::plant::{default_target_velocity, paper_capture_configuration, Plant, PlantConfig};
 use sim_host::scenario::{Noise, Scenario};
 use sim_host::summary::summarize;
@@ -68,14 +68,18 @@ fn reference_loop(s: &Scenario) -> Vec<TraceRow> {
             f.qd[i] += draw(v);
         }
         f.fe += draw(n.force);
-        let out = ctl.step(&f);
+        let reply = Reply {
+            output: ctl.step(&f),
+            telemetry: *ctl.telemetry(),
+        };
+        let (out, tel) = (&reply.output, &reply.telemetry);
         let mut row = TraceRow::new(
             t,
             &plant,
             controller::model::task_vector(&config.params, &plant.q()).into(),
             &contact,
             f.fe,
-            &out,
+            &reply,
         );
         let plan = controller::mission::reference(&s.controller.mission, t);
         row.contact.fd_plan = plan.force;
@@ -83,8 +87,8 @@ fn reference_loop(s: &Scenario) -> Vec<TraceRow> {
         row.fd = plan.force;
         // Docking (the default mode): the controller's re-planned force target.
         assert_eq!(s.controller.mission.mode, controller::MissionMode::Docking);
-        if out.telemetry.fd.is_finite() {
-            row.fd = out.telemetry.fd;
+        if tel.fd.is_finite() {
+            row.fd = tel.fd;
         }
         rows.push(row);
         if k < steps {

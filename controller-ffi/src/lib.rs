@@ -428,13 +428,12 @@ pub struct dsr_controller_f32(Handle<f32>);
 // Implementation, generic over the scalar
 
 /// What lives in the caller's storage: a tag that tells an initialised controller from
-/// anything else (first: `repr(C)`), the controller and the last step's telemetry.
+/// anything else (first: `repr(C)`), and the controller (the last step's telemetry is in it).
 #[repr(C)]
 #[derive(Debug)]
 struct Handle<T: Real> {
     magic: u64,
     controller: Controller<T>,
-    telemetry: Telemetry<T>,
 }
 
 /// "DSRCTL" + "64" / "32": written by `dsr_init_*`, checked by every call.
@@ -676,7 +675,6 @@ unsafe fn init<T: Abi>(
                 return Err(DSR_E_INVALID_CONFIG);
             }
         };
-        let telemetry = zero_telemetry();
         // SAFETY: `storage` is non-null, aligned for Handle<T> and at least its size
         // (checked), writable and owned by the caller for the controller's lifetime.
         unsafe {
@@ -685,7 +683,6 @@ unsafe fn init<T: Abi>(
                 Handle {
                     magic: T::MAGIC,
                     controller,
-                    telemetry,
                 },
             );
             core::ptr::write(out, storage.cast::<T::CController>());
@@ -707,27 +704,6 @@ unsafe fn init<T: Abi>(
     status_of(run())
 }
 
-/// Telemetry before the first step: zeros.
-fn zero_telemetry<T: Real>() -> Telemetry<T> {
-    let z = [T::zero(); 4];
-    Telemetry {
-        x: z,
-        x_d: z,
-        x_plan: z,
-        xc: z,
-        e: z,
-        e_d: z,
-        mu: T::zero(),
-        s: z,
-        w_norm: T::zero(),
-        rho: z,
-        fe: T::zero(),
-        fd: T::zero(),
-        tau_x: z,
-        contact: controller::controller::ContactTelemetry::unknown(),
-    }
-}
-
 /// # Safety
 /// See [`dsr_step_f64`].
 unsafe fn step<T: Abi>(
@@ -743,7 +719,6 @@ unsafe fn step<T: Abi>(
         // SAFETY: non-null and aligned (checked), readable per the contract.
         let s = T::sensors(unsafe { &*sensors });
         let o = h.controller.step(&s);
-        h.telemetry = o.telemetry;
         // SAFETY: non-null and aligned (checked), writable per the contract.
         unsafe { core::ptr::write(out, T::output(&o)) };
         let f = o.status.faults;
@@ -774,7 +749,7 @@ unsafe fn get_telemetry<T: Abi>(c: *mut T::CController, out: *mut T::CTelemetry)
         // is left as the caller set it and `struct_size` says where ours end.
         // SAFETY: the caller's struct has at least TELEMETRY_V1_SIZE bytes (its own
         // declaration), which is this library's whole struct.
-        unsafe { core::ptr::write(out, T::telemetry(&h.telemetry)) };
+        unsafe { core::ptr::write(out, T::telemetry(h.controller.telemetry())) };
         Ok(DSR_OK)
     };
     status_of(run())

@@ -713,7 +713,7 @@ impl<T: Real> Node<T> {
         self.send_answer(answer, out);
         let every = self.cfg.telemetry_every;
         if every > 0 && s.k.is_multiple_of(every) {
-            self.send_telemetry(s.k, &output, out);
+            self.send_telemetry(s.k, out);
         }
     }
 
@@ -770,8 +770,8 @@ impl<T: Real> Node<T> {
         self.send(&msg, out);
     }
 
-    fn send_telemetry<F: FnMut(&[u8])>(&mut self, k: u32, o: &Output<T>, out: &mut F) {
-        let t = &o.telemetry;
+    fn send_telemetry<F: FnMut(&[u8])>(&mut self, k: u32, out: &mut F) {
+        let t = self.controller.telemetry();
         let tel = WireTelemetry {
             k,
             e: t.e.map(to_f32),

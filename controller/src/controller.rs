@@ -1,5 +1,6 @@
-//! The controller behind one `step()`: sensors in, seven torques, a status and telemetry
-//! out, in a bounded number of operations and without allocation.
+//! The controller behind one `step()`: sensors in, seven torques and a status out, in a
+//! bounded number of operations and without allocation; the step's telemetry stays in
+//! the controller, read by reference ([`Controller::telemetry`]) when it is sent.
 //!
 //! Per step: validate the sensor frame; evaluate the nominal model (reduced and task
 //! space); advance the impedance outer loop (stages 2-3); transform the error through the
@@ -98,7 +99,10 @@ impl<T: Real> Status<T> {
     }
 }
 
-/// Telemetry of one step.
+/// Telemetry of one step: what the step computed on the way to its torques, for the
+/// ground and for analysis. Kept in the controller and read by reference
+/// ([`Controller::telemetry`]): a flight loop that downlinks it every Nth step does not
+/// pay for moving it on the others.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Telemetry<T> {
@@ -190,7 +194,8 @@ impl<T: Real> Telemetry<T> {
     }
 }
 
-/// Output of one step.
+/// Output of one step: what the actuators and the fault management need at once. The
+/// step's telemetry is [`Controller::telemetry`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Output<T> {
@@ -198,8 +203,6 @@ pub struct Output<T> {
     pub torques: [T; 7],
     /// Status.
     pub status: Status<T>,
-    /// Telemetry.
-    pub telemetry: Telemetry<T>,
 }
 
 /// Why a reconfiguration was refused.
@@ -229,6 +232,7 @@ struct State<T: Real> {
     refused_in_row: u32,
     counters: FaultCounters,
     latched: Faults,
+    /// Of the last step taken (a record, not memory of the loops: kept over Reset).
     telemetry: Telemetry<T>,
     stage: Stage,
     rate_filter: RateFilter<T>,
@@ -313,18 +317,13 @@ impl<T: Real> Controller<T> {
             return Err(ReconfigureError::Busy);
         }
         let cfg = cfg.validated().map_err(ReconfigureError::Invalid)?;
-        let (counters, latched, last_t, mode) = (
-            self.st.counters,
-            self.st.latched,
-            self.st.last_t,
-            self.st.mode,
-        );
+        let old = core::mem::replace(&mut self.st, State::new(&cfg));
         self.cfg = cfg;
-        self.st = State::new(&self.cfg);
-        self.st.counters = counters;
-        self.st.latched = latched;
-        self.st.last_t = last_t;
-        self.st.mode = mode;
+        self.st.counters = old.counters;
+        self.st.latched = old.latched;
+        self.st.last_t = old.last_t;
+        self.st.mode = old.mode;
+        self.st.telemetry = old.telemetry;
         Ok(())
     }
 
@@ -341,6 +340,13 @@ impl<T: Real> Controller<T> {
     /// The RBF weights.
     pub fn weights(&self) -> &Weights<T> {
         &self.st.weights
+    }
+
+    /// Telemetry of the last step taken: a refused step leaves it as it was (its state is
+    /// not advanced), Reset and reconfiguration keep it; zeros (contact: NaN, unknown)
+    /// before the first.
+    pub fn telemetry(&self) -> &Telemetry<T> {
+        &self.st.telemetry
     }
 
     /// The contact estimator (its state, covariance and flag counters).
@@ -369,11 +375,11 @@ impl<T: Real> Controller<T> {
                 self.st.admittance = Admittance::rest();
             }
             Command::Reset => {
-                let (counters, last_t) = (self.st.counters, self.st.last_t);
                 self.set_mode(Mode::Standby);
-                self.st = State::new(&self.cfg);
-                self.st.counters = counters;
-                self.st.last_t = last_t;
+                let old = core::mem::replace(&mut self.st, State::new(&self.cfg));
+                self.st.counters = old.counters;
+                self.st.last_t = old.last_t;
+                self.st.telemetry = old.telemetry;
             }
             Command::Safe => {
                 self.set_mode(Mode::Safe);
@@ -437,7 +443,6 @@ impl<T: Real> Controller<T> {
                 faults,
                 latched: self.st.latched,
             },
-            telemetry: self.st.telemetry,
         }
     }
 

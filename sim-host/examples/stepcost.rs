@@ -15,7 +15,7 @@
 use std::hint::black_box;
 
 use controller::{Controller, LawKind, Output, Sensors};
-use sim_host::closed_loop::{fly, Endpoint};
+use sim_host::closed_loop::{fly, Endpoint, Reply};
 use sim_host::scenario::Scenario;
 
 #[inline(never)]
@@ -30,12 +30,16 @@ struct Sampler {
 }
 
 impl Endpoint for Sampler {
-    fn exchange(&mut self, k: u64, s: &Sensors<f64>) -> Result<Output<f64>, String> {
-        Ok(if k.is_multiple_of(self.every) {
+    fn exchange(&mut self, k: u64, s: &Sensors<f64>) -> Result<Reply, String> {
+        let output = if k.is_multiple_of(self.every) {
             self.labels.push(format!("mission t={:.3}", s.t));
             measured_step(&mut self.ctrl, s)
         } else {
             self.ctrl.step(s)
+        };
+        Ok(Reply {
+            output,
+            telemetry: *self.ctrl.telemetry(),
         })
     }
 }

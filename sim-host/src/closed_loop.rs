@@ -10,13 +10,24 @@ use crate::world::actuators::Actuators;
 use crate::world::sensors::SensorModel;
 use crate::world::timing::Timing;
 use controller::model::task_vector;
-use controller::{Output, Sensors};
+use controller::{Output, Sensors, Telemetry};
+
+/// What an endpoint answers for one step: the controller's output, and the telemetry of
+/// that step (in process: `Controller::telemetry` after the step; across a link: what the
+/// link carries, held between its frames, NaN where it carries nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reply {
+    /// Torques and status.
+    pub output: Output<f64>,
+    /// The step's telemetry.
+    pub telemetry: Telemetry<f64>,
+}
 
 /// Something that turns a sensor frame into an actuator output: the controller in this
 /// process, or a controller at the other end of a link.
 pub trait Endpoint {
     /// One lockstep exchange for control step `k`.
-    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String>;
+    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, String>;
 }
 
 /// The controller in this process.
@@ -24,8 +35,12 @@ pub trait Endpoint {
 pub struct InProcess(pub controller::Controller<f64>);
 
 impl Endpoint for InProcess {
-    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String> {
-        Ok(self.0.step(sensors))
+    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Reply, String> {
+        let output = self.0.step(sensors);
+        Ok(Reply {
+            output,
+            telemetry: *self.0.telemetry(),
+        })
     }
 }
 
@@ -55,7 +70,7 @@ pub fn config_f32(cfg: &controller::Config<f64>) -> Result<controller::Config<f3
 }
 
 impl Endpoint for InProcessF32 {
-    fn exchange(&mut self, _k: u64, s: &Sensors<f64>) -> Result<Output<f64>, String> {
+    fn exchange(&mut self, _k: u64, s: &Sensors<f64>) -> Result<Reply, String> {
         let o = self.0.step(&Sensors {
             t: s.t as f32,
             q: s.q.map(|v| v as f32),
@@ -63,16 +78,18 @@ impl Endpoint for InProcessF32 {
             fe: s.fe as f32,
         });
         let w = |a: [f32; 4]| a.map(f64::from);
-        let t = &o.telemetry;
-        Ok(Output {
-            torques: o.torques.map(f64::from),
-            status: controller::Status {
-                stage: o.status.stage,
-                mode: o.status.mode,
-                funnel_margin: f64::from(o.status.funnel_margin),
-                saturation: f64::from(o.status.saturation),
-                faults: o.status.faults,
-                latched: o.status.latched,
+        let t = self.0.telemetry();
+        Ok(Reply {
+            output: Output {
+                torques: o.torques.map(f64::from),
+                status: controller::Status {
+                    stage: o.status.stage,
+                    mode: o.status.mode,
+                    funnel_margin: f64::from(o.status.funnel_margin),
+                    saturation: f64::from(o.status.saturation),
+                    faults: o.status.faults,
+                    latched: o.status.latched,
+                },
             },
             telemetry: controller::Telemetry {
                 x: w(t.x),
@@ -246,8 +263,8 @@ pub fn fly_observed(
         let contact = plant.contact(plant.z(), plant.zd());
         let sensors: Sensors<f64> =
             sensor_model.measure(t, q.into(), qd.into(), force_sensor.read(contact.force));
-        let out = match endpoint.exchange(k, &sensors) {
-            Ok(out) => out,
+        let reply = match endpoint.exchange(k, &sensors) {
+            Ok(reply) => reply,
             Err(e) => {
                 ending = Ending::Failed {
                     t,
@@ -257,6 +274,7 @@ pub fn fly_observed(
                 break;
             }
         };
+        let out = &reply.output;
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
         }
@@ -275,7 +293,7 @@ pub fn fly_observed(
             task_vector(&config.params, &q).into(),
             &contact,
             sensors.fe,
-            &out,
+            &reply,
         );
         row.tau = applied;
         // The nominal plan is the host's to know: over a link the controller's telemetry
@@ -286,7 +304,7 @@ pub fn fly_observed(
         row.contact.fd_plan = plan.force;
         row.xd = plan.x;
         row.fd = plan.force;
-        let tel = &out.telemetry;
+        let tel = &reply.telemetry;
         match scenario.controller.mission.mode {
             controller::MissionMode::Planned => {}
             controller::MissionMode::Docking => {

@@ -2,8 +2,7 @@
 
 use std::io::Write;
 
-use controller::Output;
-
+use crate::closed_loop::Reply;
 use crate::plant::{Contact, Plant};
 
 /// The required columns, in order (issue: exact header names); more follow.
@@ -177,9 +176,9 @@ impl TraceRow {
         x: [f64; 4],
         contact: &Contact,
         fe_meas: f64,
-        out: &Output<f64>,
+        reply: &Reply,
     ) -> Self {
-        let tel = &out.telemetry;
+        let (out, tel) = (&reply.output, &reply.telemetry);
         let fe = contact.force;
         Self {
             t,

@@ -12,7 +12,7 @@
 
 use std::process::ExitCode;
 
-use controller::{Config, Controller, Faults, Output, Real, Sensors};
+use controller::{Config, Controller, Faults, Output, Real, Sensors, Telemetry};
 
 /// (first step, steps) of mission.bin: firmware/tools/mission_table.py.
 const WINDOWS: [(u32, u32); 4] = [(1450, 1500), (9900, 500), (14900, 500), (24500, 500)];
@@ -30,7 +30,13 @@ fn status_of<T: Real>(o: &Output<T>) -> i32 {
 
 /// One record: status, then `dsr_output_*` and `dsr_telemetry_*` field by field, in the
 /// header's order (written here from the controller's types, not through the C ABI).
-fn record<T: Real>(o: &Output<T>, telemetry_size: u32, put: fn(&mut Vec<u8>, T), b: &mut Vec<u8>) {
+fn record<T: Real>(
+    o: &Output<T>,
+    t: &Telemetry<T>,
+    telemetry_size: u32,
+    put: fn(&mut Vec<u8>, T),
+    b: &mut Vec<u8>,
+) {
     let u = |b: &mut Vec<u8>, v: u32| b.extend_from_slice(&v.to_le_bytes());
     let all = |b: &mut Vec<u8>, v: &[T]| v.iter().for_each(|x| put(b, *x));
     b.extend_from_slice(&status_of(o).to_le_bytes());
@@ -42,7 +48,6 @@ fn record<T: Real>(o: &Output<T>, telemetry_size: u32, put: fn(&mut Vec<u8>, T),
     u(b, st.mode as u32);
     u(b, st.faults.0);
     u(b, st.latched.0);
-    let t = &o.telemetry;
     u(b, telemetry_size);
     u(b, 0);
     for v in [&t.x, &t.x_d, &t.x_plan, &t.xc, &t.e, &t.e_d] {
@@ -81,7 +86,8 @@ fn replay<T: Real>(
             qd: core::array::from_fn(|i| f(9 + i)),
             fe: f(18),
         };
-        record(&c.step(&s), telemetry_size, put, &mut out);
+        let o = c.step(&s);
+        record(&o, c.telemetry(), telemetry_size, put, &mut out);
     }
     Ok(out)
 }

@@ -21,7 +21,7 @@ use hil_protocol::{
 use super::inject::Injector;
 use super::transport::Transport;
 use super::Settings;
-use crate::closed_loop::Endpoint;
+use crate::closed_loop::{Endpoint, Reply};
 
 /// Counters of the host end.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -704,7 +704,7 @@ impl<T: Transport> HostLink<T> {
         Ok(self.have(k as u32))
     }
 
-    fn output(&mut self, t: f64, fresh: bool) -> Output<f64> {
+    fn output(&mut self, t: f64, fresh: bool) -> Reply {
         let a = self.answer;
         let torques = match a {
             Some(a) if fresh || self.paced => a.tau,
@@ -763,19 +763,21 @@ impl<T: Transport> HostLink<T> {
                 contact: controller::ContactTelemetry::unknown(),
             },
         };
-        Output {
-            torques,
-            status: Status {
-                stage,
-                mode,
-                funnel_margin: a.map_or(f64::NAN, |a| a.margin),
-                saturation: if flags & status_flags::SATURATED != 0 {
-                    0.0
-                } else {
-                    1.0
+        Reply {
+            output: Output {
+                torques,
+                status: Status {
+                    stage,
+                    mode,
+                    funnel_margin: a.map_or(f64::NAN, |a| a.margin),
+                    saturation: if flags & status_flags::SATURATED != 0 {
+                        0.0
+                    } else {
+                        1.0
+                    },
+                    faults,
+                    latched: self.latched,
                 },
-                faults,
-                latched: self.latched,
             },
             telemetry,
         }
@@ -905,7 +907,7 @@ impl<T: Transport> HostLink<T> {
 }
 
 impl<T: Transport> Endpoint for HostLink<T> {
-    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Output<f64>, String> {
+    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, String> {
         let kw = u32::try_from(k).map_err(|_| "step index beyond u32")?;
         self.last_k = k;
         self.injector.set_time(sensors.t);
