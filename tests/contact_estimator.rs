@@ -76,7 +76,7 @@ fn the_estimator_converges_through_bias_and_noise() {
         let at = |ms: usize| h[ms - 1].estimate(&cfg).stiffness;
         println!(
             "Ke {ke}: Ke^ after 50/100/200/500/1000/2000 ms of contact: {:.2} {:.2} {:.2} {:.2} {:.2} {:.2} (std at 2 s {:.3})",
-            at(50), at(100), at(200), at(500), at(1000), at(2000), h[1999].std(&cfg)[0]
+            at(50), at(100), at(200), at(500), at(1000), at(2000), h[1999].std[0]
         );
         assert!(
             (at(200) - ke).abs() < 0.05 * ke,
@@ -95,7 +95,7 @@ fn the_estimator_converges_through_bias_and_noise() {
         );
         assert!((h[1999].bias - 0.5).abs() < 0.01, "bias {}", h[1999].bias);
         // The reported std is honest: the final error is within 4 sigma.
-        let std = h[1999].std(&cfg)[0];
+        let std = h[1999].std[0];
         assert!(
             (at(2000) - ke).abs() < 4.0 * std + 1e-9,
             "{} vs std {std}",
@@ -181,7 +181,7 @@ proptest! {
                 prop_assert!(e.stiffness >= cfg.stiffness_range[0] && e.stiffness <= cfg.stiffness_range[1]);
                 prop_assert!(e.damping >= cfg.damping_range[0] && e.damping <= cfg.damping_range[1]);
                 prop_assert!(e.bias.abs() <= cfg.bias_limit);
-                prop_assert!(est.std(&cfg).iter().all(|v| v.is_finite()));
+                prop_assert!(est.std.iter().all(|v| v.is_finite()));
                 prop_assert!(est.p[0][0] > 0.0 && est.p[1][1] > 0.0);
                 plan.update(&cfg, e.stiffness, DT);
                 prop_assert!(plan.k.is_finite() && plan.k_d.is_finite() && plan.k_dd.is_finite());

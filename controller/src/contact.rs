@@ -142,22 +142,38 @@ pub struct Estimator<T> {
     pub flags: EstimatorFlags,
     /// How many updates raised each flag (index = bit), saturating.
     pub counters: [u32; EstimatorFlags::COUNT],
+    /// Standard deviations of `[Ke^, Be^]` and their covariance (`noise_std^2 P`; N/m,
+    /// N s/m) after the last update: the excitation test and the telemetry read them,
+    /// one evaluation (two square roots) a step.
+    pub std: [T; 3],
 }
 
 fn clamp<T: Real>(v: T, lo: T, hi: T) -> T {
     v.max(lo).min(hi)
 }
 
+/// Standard deviations of `[Ke^, Be^]` and their covariance from `P` (N/m, N s/m).
+fn std_of<T: Real>(p: &[[T; 2]; 2], cfg: &EstimatorConfig<T>) -> [T; 3] {
+    let n2 = cfg.noise_std * cfg.noise_std;
+    [
+        (p[0][0] * n2).max(T::zero()).sqrt(),
+        (p[1][1] * n2).max(T::zero()).sqrt(),
+        p[0][1] * n2,
+    ]
+}
+
 impl<T: Real> Estimator<T> {
     /// At the prior: `Ke = prior_stiffness`, `Be = prior_damping`, no bias.
     pub fn new(cfg: &EstimatorConfig<T>, prior_stiffness: T) -> Self {
+        let p = Self::p0(cfg);
         Self {
             theta: [prior_stiffness, cfg.prior_damping],
-            p: Self::p0(cfg),
+            p,
             bias: T::zero(),
             contact_steps: 0,
             flags: EstimatorFlags::default(),
             counters: [0; EstimatorFlags::COUNT],
+            std: std_of(&p, cfg),
         }
     }
 
@@ -168,23 +184,6 @@ impl<T: Real> Estimator<T> {
             [cfg.prior_std[0] * cfg.prior_std[0] / n2, z],
             [z, cfg.prior_std[1] * cfg.prior_std[1] / n2],
         ]
-    }
-
-    /// Standard deviations of `[Ke^, Be^]` and their covariance (N/m, N s/m).
-    pub fn std(&self, cfg: &EstimatorConfig<T>) -> [T; 3] {
-        let n2 = cfg.noise_std * cfg.noise_std;
-        [
-            self.stiffness_std(cfg),
-            (self.p[1][1] * n2).max(T::zero()).sqrt(),
-            self.p[0][1] * n2,
-        ]
-    }
-
-    /// Standard deviation of `Ke^` alone (N/m): the excitation test needs no more.
-    fn stiffness_std(&self, cfg: &EstimatorConfig<T>) -> T {
-        (self.p[0][0] * (cfg.noise_std * cfg.noise_std))
-            .max(T::zero())
-            .sqrt()
     }
 
     /// The estimate for the law: finite, projected onto the plausible box.
@@ -210,7 +209,8 @@ impl<T: Real> Estimator<T> {
     ) {
         let (d, d_rate, fm) = (sample.depth, sample.rate, sample.force);
         let mut flags = EstimatorFlags::default();
-        if !(d.is_finite() && d_rate.is_finite() && fm.is_finite()) {
+        // `&`, not `&&`: the tests are cheap, and each short cut is a branch.
+        if !(d.is_finite() & d_rate.is_finite() & fm.is_finite()) {
             flags |= EstimatorFlags::NON_FINITE;
             self.finish(flags);
             return;
@@ -231,9 +231,11 @@ impl<T: Real> Estimator<T> {
             flags |= EstimatorFlags::BIAS_LIMIT;
             self.bias = clamp(self.bias, -cfg.bias_limit, cfg.bias_limit);
         }
-        let ok = self.theta.iter().all(|v| v.is_finite())
-            && self.p.iter().flatten().all(|v| v.is_finite())
-            && self.bias.is_finite();
+        let ok = self
+            .theta
+            .iter()
+            .chain(self.p.iter().flatten())
+            .fold(self.bias.is_finite(), |ok, v| ok & v.is_finite());
         if !ok {
             flags |= EstimatorFlags::NON_FINITE;
             let bias = if self.bias.is_finite() {
@@ -248,14 +250,15 @@ impl<T: Real> Estimator<T> {
             self.counters = counters;
         }
         let (k, b) = (cfg.stiffness_range, cfg.damping_range);
-        let inside = self.theta[0] >= k[0]
-            && self.theta[0] <= k[1]
-            && self.theta[1] >= b[0]
-            && self.theta[1] <= b[1];
+        let inside = (self.theta[0] >= k[0])
+            & (self.theta[0] <= k[1])
+            & (self.theta[1] >= b[0])
+            & (self.theta[1] <= b[1]);
         if !inside {
             flags |= EstimatorFlags::OUT_OF_RANGE;
         }
-        if flags.contains(EstimatorFlags::CONTACT) && self.stiffness_std(cfg) > cfg.excited_std {
+        self.std = std_of(&self.p, cfg);
+        if flags.contains(EstimatorFlags::CONTACT) & (self.std[0] > cfg.excited_std) {
             flags |= EstimatorFlags::NO_EXCITATION;
         }
         self.finish(flags);

@@ -575,24 +575,21 @@ impl<T: Real> Controller<T> {
         let margin = tr.iter().fold(T::one(), |m, t| m.min(t.margin));
         let sv: [T; 4] = core::array::from_fn(|i| tr[i].s);
 
-        let mut y = [z; INPUTS];
-        y[..4].copy_from_slice(&e);
-        y[4..8].copy_from_slice(&e_d);
-        y[8..12].copy_from_slice(&reference.x);
-        y[12..16].copy_from_slice(&reference.xd);
-        y[16..].copy_from_slice(&reference.xdd);
+        // The network only where it is used (PPC with the RBF on): its input, activations,
+        // output and update are not evaluated otherwise (PD, or disabled).
         let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
-        // The activations only feed the network: not evaluated when it is off (PD, or disabled).
-        let phi = if use_rbf {
+        let phi = use_rbf.then(|| {
+            let mut y = [z; INPUTS];
+            y[..4].copy_from_slice(&e);
+            y[4..8].copy_from_slice(&e_d);
+            y[8..12].copy_from_slice(&reference.x);
+            y[12..16].copy_from_slice(&reference.xd);
+            y[16..].copy_from_slice(&reference.xdd);
             rbf::activations(&cfg.rbf, &y)
-        } else {
-            [z; rbf::NEURONS]
-        };
-        let rho = if use_rbf {
-            rbf::output(&self.st.weights, &phi)
-        } else {
-            [z; 4]
-        };
+        });
+        let rho = phi
+            .as_ref()
+            .map_or([z; 4], |phi| rbf::output(&self.st.weights, phi));
 
         let mut torques = [z; 7];
         let mut tau_x = [z; 4];
@@ -624,8 +621,8 @@ impl<T: Real> Controller<T> {
             if tr.iter().any(|t| t.clamped) {
                 faults |= Faults::FUNNEL_EDGE;
             }
-            if use_rbf {
-                rbf::update(&cfg.rbf, &mut self.st.weights, &phi, &sv, cfg.dt);
+            if let Some(phi) = &phi {
+                rbf::update(&cfg.rbf, &mut self.st.weights, phi, &sv, cfg.dt);
             }
             self.st.admittance = next_admittance;
         } else {
@@ -664,7 +661,7 @@ impl<T: Real> Controller<T> {
                 depth,
                 theta: estimator.theta,
                 bias: estimator.bias,
-                std: estimator.std(&cfg.contact),
+                std: estimator.std,
                 plan_stiffness: plan_k.k,
                 force_target: replanned.force_target,
                 flags: estimator.flags.0,
