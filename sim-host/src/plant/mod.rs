@@ -204,14 +204,7 @@ impl Plant {
         zd.fixed_rows_mut::<9>(0).copy_from(qd);
         zd.fixed_rows_mut::<3>(9).copy_from(target_velocity);
 
-        let mut plant = Self {
-            config,
-            z,
-            zd,
-            t: 0.0,
-            last: None,
-            metric: None,
-        };
+        let mut plant = Self::unprojected(config, z, zd);
         let before = plant.invariants();
         let metric = Frames::new(p, &z).metric(p)?;
         let (dv, impulse) = metric.correction(&(metric.a * zd));
@@ -238,16 +231,21 @@ impl Plant {
         z: ChainVector<f64>,
         zd: ChainVector<f64>,
     ) -> Result<Self, PlantError> {
-        let mut plant = Self {
+        let mut plant = Self::unprojected(config, z, zd);
+        plant.project()?;
+        Ok(plant)
+    }
+
+    /// The state as given, at `t = 0`, nothing evaluated yet.
+    fn unprojected(config: PlantConfig, z: ChainVector<f64>, zd: ChainVector<f64>) -> Self {
+        Self {
             config,
             z,
             zd,
             t: 0.0,
             last: None,
             metric: None,
-        };
-        plant.project()?;
-        Ok(plant)
+        }
     }
 
     /// Configuration.
