@@ -929,8 +929,9 @@ fn fig5(area: &Area, runs: &Runs, kappa: ([f64; 4], [f64; 4])) -> Result<(), Plo
     Ok(())
 }
 
-/// Colours of the runs of a contact figure, one per jack.
-const JACK_COLORS: [RGBColor; 6] = [
+/// Colours of overlaid runs (one per jack in a contact figure, one per worst run in a
+/// campaign's trajectories), cycled.
+pub(crate) const RUN_COLORS: [RGBColor; 6] = [
     RGBColor(215, 25, 28),
     RGBColor(240, 140, 0),
     RGBColor(40, 150, 40),
@@ -979,7 +980,7 @@ pub fn write_contact_figure(
             (22.0, 25.0),
         );
         for (k, (label, rows, ke)) in runs.iter().enumerate() {
-            let c = JACK_COLORS[k % JACK_COLORS.len()];
+            let c = RUN_COLORS[k % RUN_COLORS.len()];
             let stage3: Vec<&TraceRow> = rows.iter().filter(|r| r.t >= x3.0).collect();
             let col = |f: &dyn Fn(&TraceRow) -> f64| -> Vec<(f64, f64)> {
                 stage3.iter().map(|r| (r.t, f(r))).collect()

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::record::{RunRow, CLAIMS};
-use crate::plots::{draw_err, ensure_font, font, render, Area, PlotError};
+use crate::plots::{draw_err, ensure_font, font, render, Area, PlotError, RUN_COLORS};
 use crate::trace::TraceRow;
 
 const PASS: RGBColor = RGBColor(30, 90, 200);
@@ -183,14 +183,6 @@ fn trajectories(area: &Area, runs: &[(u64, Vec<TraceRow>)]) -> Result<(), PlotEr
             0.5,
         ),
     ];
-    let palette = [
-        RGBColor(215, 25, 28),
-        RGBColor(240, 140, 0),
-        RGBColor(150, 30, 140),
-        RGBColor(30, 90, 200),
-        RGBColor(0, 160, 160),
-        RGBColor(40, 150, 40),
-    ];
     for (panel, (title, f, bound)) in panels.iter().zip(series) {
         let mut chart = ChartBuilder::on(panel)
             .caption(title, font(16))
@@ -207,7 +199,7 @@ fn trajectories(area: &Area, runs: &[(u64, Vec<TraceRow>)]) -> Result<(), PlotEr
             .draw()
             .map_err(draw_err)?;
         for (i, (run, rows)) in runs.iter().enumerate() {
-            let colour = palette[i % palette.len()];
+            let colour = RUN_COLORS[i % RUN_COLORS.len()];
             chart
                 .draw_series(LineSeries::new(
                     rows.iter()

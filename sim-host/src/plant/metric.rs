@@ -80,9 +80,9 @@ impl ArmCholesky {
         })
     }
 
-    /// `y = L^-1 b` for `C` columns given in block order (rows 0-2 left, 3-5 right, 6-8 carrier).
-    pub(super) fn forward<const C: usize>(&self, b: &SMatrix<f64, 9, C>) -> SMatrix<f64, 9, C> {
-        let part = |i: usize| b.fixed_view::<3, C>(3 * i, 0).into_owned();
+    /// `y = L^-1 b`, `b` in block order (rows 0-2 left, 3-5 right, 6-8 carrier).
+    pub(super) fn forward(&self, b: &RobotVector<f64>) -> RobotVector<f64> {
+        let part = |i: usize| b.fixed_rows::<3>(3 * i).into_owned();
         let yl = lower_solve(&self.arm[0], part(0));
         let yr = lower_solve(&self.arm[1], part(1));
         let yc = lower_solve(
@@ -93,8 +93,8 @@ impl ArmCholesky {
     }
 
     /// `x = L^-T y` (block order in and out).
-    pub(super) fn backward<const C: usize>(&self, y: &SMatrix<f64, 9, C>) -> SMatrix<f64, 9, C> {
-        let part = |i: usize| y.fixed_view::<3, C>(3 * i, 0).into_owned();
+    pub(super) fn backward(&self, y: &RobotVector<f64>) -> RobotVector<f64> {
+        let part = |i: usize| y.fixed_rows::<3>(3 * i).into_owned();
         let xc = upper_solve(&self.carrier, part(2));
         let xl = upper_solve(&self.arm[0], part(0) - self.coupling[0].transpose() * xc);
         let xr = upper_solve(&self.arm[1], part(1) - self.coupling[1].transpose() * xc);
@@ -102,22 +102,14 @@ impl ArmCholesky {
     }
 }
 
-/// Three 3-row blocks stacked.
-fn stack<const C: usize>(
-    a: &SMatrix<f64, 3, C>,
-    b: &SMatrix<f64, 3, C>,
-    c: &SMatrix<f64, 3, C>,
-) -> SMatrix<f64, 9, C> {
-    let mut out = SMatrix::<f64, 9, C>::zeros();
-    out.fixed_view_mut::<3, C>(0, 0).copy_from(a);
-    out.fixed_view_mut::<3, C>(3, 0).copy_from(b);
-    out.fixed_view_mut::<3, C>(6, 0).copy_from(c);
-    out
+/// Three 3-vectors stacked.
+fn stack(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> RobotVector<f64> {
+    RobotVector::from_fn(|i, _| [a, b, c][i / 3][i % 3])
 }
 
-/// Rows of `q`-indexed `b` in block order.
-fn to_blocks<const C: usize>(b: &SMatrix<f64, 9, C>) -> SMatrix<f64, 9, C> {
-    SMatrix::<f64, 9, C>::from_fn(|i, j| b[(BLOCKS[i / 3] + i % 3, j)])
+/// `q`-indexed `b` in block order.
+fn to_blocks(b: &RobotVector<f64>) -> RobotVector<f64> {
+    RobotVector::from_fn(|i, _| b[BLOCKS[i / 3] + i % 3])
 }
 
 /// Rows in block order back to `q` order.
