@@ -26,7 +26,7 @@ bash -c "$cmd"
 if [ "$which" = mission ]; then
   # Whole: the completion marker, every file, a trace with one row per 1 ms step of the 25 s
   # mission, and a summary that says complete with every claim evaluated and passed.
-  for f in COMPLETE summary.json trace.csv fig2_task.png fig3_joints.png fig4_force_torques.png fig5_errors.png; do
+  for f in COMPLETE summary.json trace.csv fig2_task.png fig3_joints.png fig4_force_torques.png fig5_errors.png fig6_grasp.png; do
     [ -s "results/$f" ] || { echo "readme-commands: results/$f missing or empty" >&2; exit 1; }
   done
   [ ! -e results/INCOMPLETE ] || { echo "readme-commands: results marked INCOMPLETE" >&2; exit 1; }

@@ -188,3 +188,97 @@ fn plant_refuses_non_finite_torques_and_states() {
     )
     .is_err());
 }
+
+/// The grasp's net wrench against the target's own Newton-Euler equations: `mt a_t` and
+/// `It alpha_t` less the jack's force on the plug tip, from the plant's accelerations
+/// (an independent path: rigid-body mechanics of the target alone, the contact force
+/// recomputed here from its magnitude and the carrier's axis).
+#[test]
+fn grasp_net_wrench_balances_the_targets_newton_euler_equations() {
+    let config = PlantConfig {
+        // The mouth well above the tip: the plug is inside the jack in every draw.
+        environment: Environment {
+            mouth: 4.5,
+            ..Environment::default()
+        },
+        ..PlantConfig::default()
+    };
+    let p = config.params;
+    let mut r = rng(19);
+    let mut worst: f64 = 0.0;
+    let mut in_contact = 0;
+    for _ in 0..200 {
+        let (z, zd) = random_closed_state(&mut r, 0.4);
+        let mut plant = Plant::from_state(config, z, zd).unwrap();
+        let tau: [f64; 7] = core::array::from_fn(|_| uniform(&mut r, -50.0, 50.0));
+        let acc = plant.acceleration(plant.z(), plant.zd(), &tau).unwrap();
+        let g = plant.grasp_loads(&tau).unwrap();
+        let (z, zdd) = (plant.z(), acc.zdd);
+        let (th0, tht) = (z[2], z[11]);
+        let f = nalgebra::Vector2::new(-th0.sin(), th0.cos()) * acc.contact.force;
+        let (ct, st) = (tht.cos(), tht.sin());
+        let tip = nalgebra::Vector2::new(p.plug_length * st, -p.plug_length * ct);
+        let expected = [
+            p.target_mass * zdd[9] - f.x,
+            p.target_mass * zdd[10] - f.y,
+            p.target_inertia * zdd[11] - (tip.x * f.y - tip.y * f.x),
+        ];
+        in_contact += usize::from(acc.contact.force.abs() > 1.0);
+        let scale = expected
+            .iter()
+            .chain(&g.net)
+            .fold(1.0f64, |m, v| m.max(v.abs()));
+        for i in 0..3 {
+            let e = (g.net[i] - expected[i]).abs() / scale;
+            worst = worst.max(e);
+            assert!(
+                e < 1e-9,
+                "net wrench {:?} vs Newton-Euler {expected:?}",
+                g.net
+            );
+        }
+        // The loads as the grippers carry them: left + right = net about the centre.
+        assert_eq!(g.net[0], g.left[0] + g.right[0]);
+    }
+    assert!(
+        in_contact > 100,
+        "the contact must act in most draws: {in_contact}"
+    );
+    eprintln!("worst relative Newton-Euler residual {worst:e}");
+}
+
+/// Torques in the null space of the actuation map move nothing: the plant's
+/// accelerations and the net wrench on the target stay, only the internal load changes
+/// (what a squeeze regulator commands through `tau_pref`).
+#[test]
+fn null_space_torques_change_the_internal_load_only() {
+    let config = PlantConfig::default();
+    let p = config.params;
+    let mut r = rng(23);
+    for _ in 0..50 {
+        let (z, zd) = random_closed_state(&mut r, 0.4);
+        let mut plant = Plant::from_state(config, z, zd).unwrap();
+        let red = reduced_model(&p, &plant.q(), &plant.qd()).unwrap();
+        let tau_c = nalgebra::Vector4::from_fn(|_, _| uniform(&mut r, -20.0, 20.0));
+        let pref = nalgebra::SVector::<f64, 7>::from_fn(|_, _| uniform(&mut r, -20.0, 20.0));
+        let limits = [f64::INFINITY; 7];
+        let dist = |pref| {
+            controller::distribution::distribute(&red.actuation, &tau_c, pref, &limits)
+                .unwrap()
+                .torques
+        };
+        let (base, moved): ([f64; 7], [f64; 7]) = (dist(None).into(), dist(Some(&pref)).into());
+        let a0 = plant.acceleration(plant.z(), plant.zd(), &base).unwrap();
+        let a1 = plant.acceleration(plant.z(), plant.zd(), &moved).unwrap();
+        assert!(rel_err(&a0.zdd, &a1.zdd, 1.0) < 1e-9);
+        let (g0, g1) = (
+            plant.grasp_loads(&base).unwrap(),
+            plant.grasp_loads(&moved).unwrap(),
+        );
+        for i in 0..3 {
+            assert!((g0.net[i] - g1.net[i]).abs() < 1e-8 * (1.0 + g0.net[i].abs()));
+        }
+        let change = (0..3).map(|i| (g0.internal[i] - g1.internal[i]).abs());
+        assert!(change.fold(0.0, f64::max) > 1e-3, "{g0:?} {g1:?}");
+    }
+}

@@ -91,6 +91,7 @@ fn reference_loop(s: &Scenario) -> Vec<TraceRow> {
         if tel.fd.is_finite() {
             row.fd = tel.fd;
         }
+        row.grasp = plant.grasp_loads(&out.torques).unwrap();
         rows.push(row);
         if k < steps {
             plant.step(&out.torques).unwrap();

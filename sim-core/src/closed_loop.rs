@@ -242,6 +242,13 @@ pub fn fly_each(
             &reply,
         );
         row.tau = applied;
+        // The grasp's loads now, under the torques that act from now (the plant keeps the
+        // evaluation for the step's first stage).
+        let acting = first.unwrap_or(applied);
+        row.grasp = match plant.grasp_loads(&acting) {
+            Ok(g) => g,
+            Err(_) => crate::trace::unknown_grasp(),
+        };
         // The nominal plan is the host's to know: over a link the controller's telemetry
         // is decimated and held, and would lag the ramp. What the controller re-planned
         // for its estimate of the jack only it knows: Fd in docking, Xd3 and Fd in

@@ -6,9 +6,21 @@ mod float;
 
 use crate::endpoint::Reply;
 use crate::plant::{Contact, Plant};
+use controller::model::grasp::GraspLoads;
+
+/// The grasp's loads not known (a row made without the plant's evaluation).
+pub fn unknown_grasp() -> GraspLoads<f64> {
+    let n = [f64::NAN; 3];
+    GraspLoads {
+        left: n,
+        right: n,
+        net: n,
+        internal: n,
+    }
+}
 
 /// The required columns, in order (issue: exact header names); more follow.
-pub const REQUIRED_COLUMNS: [&str; 78] = [
+pub const REQUIRED_COLUMNS: [&str; 90] = [
     "t",
     "x0",
     "y0",
@@ -89,6 +101,20 @@ pub const REQUIRED_COLUMNS: [&str; 78] = [
     "est_flags",
     "Xd3_ctrl",
     "Fd_ctrl",
+    // The grasp's loads (docs/MODEL.md "Grasp loads"): each gripper's wrench on the target
+    // (world frame), their net wrench about its centre, the internal load (target frame).
+    "grip_L_fx",
+    "grip_L_fy",
+    "grip_L_m",
+    "grip_R_fx",
+    "grip_R_fy",
+    "grip_R_m",
+    "net_fx",
+    "net_fy",
+    "net_m",
+    "int_axial",
+    "int_shear",
+    "int_twist",
 ];
 
 /// One step of the closed loop.
@@ -134,6 +160,8 @@ pub struct TraceRow {
     pub mode: u8,
     /// The contact.
     pub contact: ContactRow,
+    /// The grasp's loads at this state under the torques acting from it (NaN: unknown).
+    pub grasp: GraspLoads<f64>,
 }
 
 /// The contact in one step: what the plant did, what the sensor read, what the controller
@@ -211,6 +239,7 @@ impl TraceRow {
                 est: tel.contact,
                 ctrl: [tel.x_plan[2], tel.fd],
             },
+            grasp: unknown_grasp(),
         }
     }
 
@@ -267,6 +296,13 @@ impl TraceRow {
         line.int(e.flags.into());
         line.float(c.ctrl[0]);
         line.float(c.ctrl[1]);
+        let g = &self.grasp;
+        g.left
+            .iter()
+            .chain(&g.right)
+            .chain(&g.net)
+            .chain(&g.internal)
+            .for_each(|x| line.float(*x));
     }
 }
 

@@ -246,8 +246,15 @@ pub fn write_figures(dir: &Path, runs: &[Finished]) -> Result<Vec<PathBuf>, Stri
     let primary = series(first);
     let secondary = runs.get(1).map(series);
     let f = &first.scenario.controller.funnel;
-    plots::write_figures(dir, &primary, secondary.as_ref(), (f.kappa_lo, f.kappa_hi))
-        .map_err(|e| e.to_string())
+    let g = &first.scenario.gripper;
+    plots::write_figures(
+        dir,
+        &primary,
+        secondary.as_ref(),
+        (f.kappa_lo, f.kappa_hi),
+        (g.force_rating, g.moment_rating),
+    )
+    .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -9,9 +9,11 @@
 //! | lock of both grippers on the target | Eqs. 6-10 | [`closure`] |
 //! | reduced model on `qL`, Schur on `qc` | Eqs. 12-13 | [`reduced::reduced_model`] |
 //! | task space of the plug tip | Eqs. 14-18 | [`task::task_model`] |
+//! | the grasp's loads: net and internal (squeeze) | - | [`grasp::decompose`] |
 
 pub mod closure;
 pub mod dynamics;
+pub mod grasp;
 pub mod kinematics;
 pub mod params;
 pub mod reduced;

@@ -14,6 +14,8 @@ use controller::model::closure::{
     Elbow, LockVector, ModelError,
 };
 use controller::model::dynamics::{free_floating_of, robot_bodies};
+use controller::model::grasp::decompose;
+pub use controller::model::grasp::GraspLoads;
 use controller::model::kinematics::{cross, perp, rotate_by, unrotate_by, Kinematics, TargetFrame};
 use controller::model::{Params, RobotVector, TargetVector};
 use nalgebra::{Vector2, Vector3};
@@ -142,6 +144,9 @@ pub struct Plant {
     last: Option<Acceleration>,
     /// The lock metric at `z`, once factored (by the projection).
     metric: Option<LockMetric>,
+    /// The dynamics at `(z, z')` under these torques, evaluated by [`Plant::grasp_loads`]:
+    /// the next step's first evaluation is the same one, and reuses it.
+    pending: Option<([f64; 7], Acceleration)>,
 }
 
 /// Every body's rotation at one configuration, evaluated once and shared by the mass
@@ -245,6 +250,7 @@ impl Plant {
             t: 0.0,
             last: None,
             metric: None,
+            pending: None,
         }
     }
 
@@ -398,6 +404,7 @@ impl Plant {
     /// Projects the state back onto the lock manifold (positions by a few Gauss-Newton
     /// steps, then velocities exactly), mass-weighted.
     fn project(&mut self) -> Result<(), PlantError> {
+        self.pending = None;
         let p = self.config.params;
         let mut frames = Frames::new(&p, &self.z);
         for _ in 0..4 {
@@ -412,6 +419,22 @@ impl Plant {
         self.zd -= metric.correction(&(metric.a * self.zd)).0;
         self.metric = Some(metric);
         Ok(())
+    }
+
+    /// The grippers' loads on the target now, under the torques `tau` that act from now
+    /// ([`controller::model::grasp`]): the lock multipliers `lambda` (the target's load on
+    /// each gripper) with their sign reversed. The evaluation is kept: the next step's
+    /// first stage, at the same state and torques, reuses it.
+    pub fn grasp_loads(&mut self, tau: &[f64; 7]) -> Result<GraspLoads<f64>, PlantError> {
+        let acc = match self.pending {
+            Some((t, acc)) if t == *tau => acc,
+            _ => {
+                let acc = self.evaluate(&self.z, &self.zd, tau, self.metric.as_ref())?;
+                self.pending = Some((*tau, acc));
+                acc
+            }
+        };
+        Ok(loads_of(&self.config.params, self.z[11], &acc.lambda))
     }
 
     /// Advances one control step with the torques held.
@@ -429,8 +452,12 @@ impl Plant {
         let h = duration / f64::from(n);
         for _ in 0..n {
             let (z0, v0) = (self.z, self.zd);
-            // The metric depends on the configuration only: the projection's serves k1.
-            let k1 = self.evaluate(&z0, &v0, tau, self.metric.as_ref())?;
+            // The metric depends on the configuration only: the projection's serves k1,
+            // and k1 itself may already be evaluated (by `grasp_loads`, same state).
+            let k1 = match self.pending.take() {
+                Some((t, acc)) if t == *tau => acc,
+                _ => self.evaluate(&z0, &v0, tau, self.metric.as_ref())?,
+            };
             let (z1, v1) = (z0 + v0 * (h / 2.0), v0 + k1.zdd * (h / 2.0));
             let k2 = self.acceleration(&z1, &v1, tau)?;
             let (z2, v2) = (z0 + v1 * (h / 2.0), v0 + k2.zdd * (h / 2.0));
@@ -481,6 +508,14 @@ impl Plant {
             potential,
         }
     }
+}
+
+/// The grasp's loads from the lock multipliers at target angle `tht`: `lambda` is the
+/// target's load on each gripper (force, world frame, and moment), so each gripper's load
+/// on the target is `-lambda`.
+pub fn loads_of(p: &Params<f64>, tht: f64, lambda: &LockVector<f64>) -> GraspLoads<f64> {
+    let on_target = |i: usize| [-lambda[i], -lambda[i + 1], -lambda[i + 2]];
+    decompose(p, tht, &on_target(0), &on_target(3))
 }
 
 pub use controller::mission::paper_capture_configuration;

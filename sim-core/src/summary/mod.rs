@@ -132,6 +132,49 @@ pub struct ContactSummary {
     pub estimator_flag_steps: [usize; 5],
 }
 
+/// The internal (squeeze) load over one window: `|f_int|` (N) and `|m_int|` (N m).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct GraspWindow {
+    /// Window start (s).
+    pub from: f64,
+    /// Window end (s).
+    pub to: f64,
+    /// Steps in the window.
+    pub samples: usize,
+    /// Largest `|f_int|` (N).
+    pub peak_force: f64,
+    /// Root mean square of `|f_int|` (N).
+    pub rms_force: f64,
+    /// Largest `|m_int|` (N m).
+    pub peak_moment: f64,
+    /// Root mean square of `m_int` (N m).
+    pub rms_moment: f64,
+}
+
+/// The grasp's loads (docs/MODEL.md "Grasp loads"): the grippers' peaks against their
+/// rating, and the internal load at the start transient and per stage.
+#[derive(Clone, Debug, Serialize)]
+pub struct GraspSummary {
+    /// Each gripper's force rating (N).
+    pub force_rating: f64,
+    /// Each gripper's moment rating (N m).
+    pub moment_rating: f64,
+    /// Largest `|F_i|` of either gripper (N) and when (s).
+    pub peak_gripper_force: f64,
+    /// When the largest force was carried (s).
+    pub peak_gripper_force_at: Option<f64>,
+    /// Largest `|M_i|` of either gripper (N m).
+    pub peak_gripper_moment: f64,
+    /// When the largest moment was carried (s).
+    pub peak_gripper_moment_at: Option<f64>,
+    /// The start transient: from enable to funnel convergence (`converged_from`).
+    pub start_transient: Option<GraspWindow>,
+    /// Per stage (1-3), the whole stage.
+    pub stages: Vec<Option<GraspWindow>>,
+    /// Per stage, after the start transient (the stage's converged window).
+    pub stages_settled: Vec<Option<GraspWindow>>,
+}
+
 /// The force claim's window, by the plan: the nominal plan's depth at or beyond this
 /// fraction of the full depth (the last 10 % of the planned insertion).
 pub const FORCE_WINDOW_FRACTION: f64 = 0.9;
@@ -179,6 +222,8 @@ pub struct Summary {
     pub inserted: bool,
     /// The contact and its estimate.
     pub contact: ContactSummary,
+    /// The grasp's loads.
+    pub grasp: GraspSummary,
     /// Lines for the report (faults of the mission mode).
     pub notes: Vec<String>,
     /// Steps with any fault flag.
@@ -323,6 +368,25 @@ impl Summary {
         for n in &self.notes {
             s += &format!("note: {n}\n");
         }
+        let g = &self.grasp;
+        let internal = |w: &Option<GraspWindow>| {
+            w.map_or("-".into(), |w| {
+                format!("{:.2} N / {:.2} N m", w.peak_force, w.peak_moment)
+            })
+        };
+        s += &format!(
+            "grasp: peak gripper load {:.1} N, {:.1} N m (rating {:.0} N, {:.0} N m); internal peak start transient {}, after it by stage {}\n",
+            g.peak_gripper_force,
+            g.peak_gripper_moment,
+            g.force_rating,
+            g.moment_rating,
+            internal(&g.start_transient),
+            g.stages_settled
+                .iter()
+                .map(internal)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         let c = &self.contact;
         s += &format!(
             "contact ({}): jack {:.1} N/m (assumed {:.1}); estimate Ke^ {:.2} N/m, Be^ {:.2} N s/m, bias^ {:.3} N (std {:.2} N/m); within 5 % after {} ms, 1 % after {} ms of contact\n",
@@ -400,6 +464,7 @@ mod tests {
             saturation: 1.0,
             mode: u8::from(enabled),
             contact,
+            grasp: Default::default(),
         }
     }
 

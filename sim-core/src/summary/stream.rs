@@ -121,6 +121,86 @@ impl Settling {
     }
 }
 
+/// The internal load's peak and mean square over one window, as the rows come.
+#[derive(Clone, Copy, Debug, Default)]
+struct GraspAcc {
+    samples: usize,
+    peak_force: f64,
+    sum_force2: f64,
+    peak_moment: f64,
+    sum_moment2: f64,
+}
+
+impl GraspAcc {
+    fn add(&mut self, g: &controller::model::grasp::GraspLoads<f64>) {
+        let (f, m) = (g.internal_force(), g.internal_moment());
+        if !(f.is_finite() && m.is_finite()) {
+            return;
+        }
+        self.samples += 1;
+        self.peak_force = self.peak_force.max(f);
+        self.peak_moment = self.peak_moment.max(m);
+        self.sum_force2 += f * f;
+        self.sum_moment2 += m * m;
+    }
+    fn window(&self, from: f64, to: f64) -> Option<GraspWindow> {
+        let n = self.samples as f64;
+        (self.samples > 0).then(|| GraspWindow {
+            from,
+            to,
+            samples: self.samples,
+            peak_force: self.peak_force,
+            rms_force: (self.sum_force2 / n).sqrt(),
+            peak_moment: self.peak_moment,
+            rms_moment: (self.sum_moment2 / n).sqrt(),
+        })
+    }
+}
+
+/// The grasp's loads over a flight: the grippers' peaks and their ratio to the rating,
+/// the internal load over the start transient and per stage.
+#[derive(Clone, Copy, Debug, Default)]
+struct Grasp {
+    /// Rows with the loads known.
+    samples: usize,
+    peak_force: (f64, Option<f64>),
+    peak_moment: (f64, Option<f64>),
+    transient: GraspAcc,
+    stages: [GraspAcc; 3],
+    settled: [GraspAcc; 3],
+}
+
+impl Grasp {
+    fn add(&mut self, r: &TraceRow, converged_from: Option<f64>) {
+        let g = &r.grasp;
+        let force = |w: &[f64; 3]| w[0].hypot(w[1]);
+        let f = force(&g.left).max(force(&g.right));
+        let m = g.left[2].abs().max(g.right[2].abs());
+        if !(f.is_finite() && m.is_finite()) {
+            return;
+        }
+        self.samples += 1;
+        if f > self.peak_force.0 {
+            self.peak_force = (f, Some(r.t));
+        }
+        if m > self.peak_moment.0 {
+            self.peak_moment = (m, Some(r.t));
+        }
+        let settled = converged_from.is_some_and(|c| r.t >= c);
+        if r.enabled() && !settled {
+            self.transient.add(g);
+        }
+        for (i, &(a, b)) in STAGES.iter().enumerate() {
+            if r.t >= a && r.t < b {
+                self.stages[i].add(g);
+                if settled {
+                    self.settled[i].add(g);
+                }
+            }
+        }
+    }
+}
+
 /// The summary's running state over the rows of a flight, one row at a time: a flight is
 /// summarized without keeping its rows (the campaign keeps none). [`summarize`] feeds it
 /// a record's rows.
@@ -148,6 +228,7 @@ pub struct Summarizer<'a> {
     unreachable: (usize, Option<f64>),
     flag_steps: [usize; 5],
     peak_bottom: f64,
+    grasp: Grasp,
     steps: usize,
     fault_steps: usize,
     saturated_steps: usize,
@@ -176,6 +257,7 @@ impl<'a> Summarizer<'a> {
             unreachable: (0, None),
             flag_steps: [0; 5],
             peak_bottom: 0.0,
+            grasp: Grasp::default(),
             steps: 0,
             fault_steps: 0,
             saturated_steps: 0,
@@ -235,6 +317,7 @@ impl<'a> Summarizer<'a> {
             }
         }
         self.push_contact(r);
+        self.grasp.add(r, converged_from);
         self.steps += 1;
         self.fault_steps += usize::from(r.faults != 0);
         self.saturated_steps += usize::from(r.saturation < 1.0);
@@ -326,6 +409,35 @@ impl<'a> Summarizer<'a> {
         }
     }
 
+    pub(super) fn grasp(&self) -> GraspSummary {
+        let g = &self.grasp;
+        let end = self.last.map_or(0.0, |r| r.t) + 1e-9;
+        let converged_from = self.enabled_at.map(|t| t + self.settle);
+        let rating = &self.scenario.gripper;
+        GraspSummary {
+            force_rating: rating.force_rating,
+            moment_rating: rating.moment_rating,
+            peak_gripper_force: g.peak_force.0,
+            peak_gripper_force_at: g.peak_force.1,
+            peak_gripper_moment: g.peak_moment.0,
+            peak_gripper_moment_at: g.peak_moment.1,
+            start_transient: self
+                .enabled_at
+                .zip(converged_from)
+                .and_then(|(a, b)| g.transient.window(a, b.min(end))),
+            stages: STAGES
+                .iter()
+                .zip(&g.stages)
+                .map(|(&(a, b), w)| w.window(a, b.min(end)))
+                .collect(),
+            stages_settled: STAGES
+                .iter()
+                .zip(&g.settled)
+                .map(|(&(a, b), w)| converged_from.and_then(|c| w.window(a.max(c), b.min(end))))
+                .collect(),
+        }
+    }
+
     /// The summary of the rows pushed (`capture` and `wall_time`: the flight's).
     pub fn finish(
         self,
@@ -336,6 +448,7 @@ impl<'a> Summarizer<'a> {
         let scenario = self.scenario;
         let stages = self.stages();
         let contact = self.contact();
+        let grasp = self.grasp();
         let mission = &scenario.controller.mission;
         let pressing = mission.mode == controller::MissionMode::Pressing;
         let full = scenario.environment.depth;
@@ -424,6 +537,17 @@ impl<'a> Summarizer<'a> {
                 |a| a < 1.0,
             ),
             insertion_claim,
+            Claim::evaluated(
+                "grasp loads within the gripper rating (largest |F| / F_rated, |M| / M_rated of either gripper)",
+                1.0,
+                (self.grasp.samples > 0).then(|| {
+                    (grasp.peak_gripper_force / grasp.force_rating)
+                        .max(grasp.peak_gripper_moment / grasp.moment_rating)
+                }),
+                "x rating",
+                self.grasp.samples,
+                |a| a <= 1.0,
+            ),
         ];
         let mut notes = Vec::new();
         if let Some(t) = contact.force_unreachable_from {
@@ -461,6 +585,7 @@ impl<'a> Summarizer<'a> {
             insertion_depth: depth,
             inserted,
             contact,
+            grasp,
             notes,
             fault_steps: self.fault_steps,
             saturated_steps: self.saturated_steps,

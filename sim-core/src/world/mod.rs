@@ -2,11 +2,13 @@
 //! module: the docking jack ([`contact`]: spring, damper, hard bottom, Coulomb friction),
 //! the contact force sensor ([`force_sensor`]: bias, seeded noise), what the other sensors
 //! report ([`sensors`]), when commands reach the actuators ([`timing`]), and what the
-//! actuators deliver to the plant ([`actuators`]). The true dynamics are `crate::plant`.
+//! actuators deliver to the plant ([`actuators`]), what the grippers may carry
+//! ([`gripper`]). The true dynamics are `crate::plant`.
 use crate::error::WorldError;
 pub mod actuators;
 pub mod contact;
 pub mod force_sensor;
+pub mod gripper;
 pub mod seed;
 pub mod sensors;
 pub mod timing;

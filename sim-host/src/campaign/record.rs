@@ -20,7 +20,7 @@ pub struct ClaimDef {
 }
 
 /// The paper's claims, in `Summary::claims` order.
-pub const CLAIMS: [ClaimDef; 5] = [
+pub const CLAIMS: [ClaimDef; 6] = [
     ClaimDef {
         name: "attitude_deg",
         bound: 0.5,
@@ -50,6 +50,13 @@ pub const CLAIMS: [ClaimDef; 5] = [
         name: "insertion_m",
         bound: 1e-3,
         unit: "m",
+        lower_is_better: true,
+    },
+    ClaimDef {
+        // Largest gripper load / its rating (force or moment).
+        name: "grasp_rating",
+        bound: 1.0,
+        unit: "x rating",
         lower_is_better: true,
     },
 ];

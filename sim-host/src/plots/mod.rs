@@ -24,6 +24,7 @@ use plotters::style::{register_font, FontStyle};
 use sim_core::trace::TraceRow;
 
 mod contact;
+mod grasp;
 mod panels;
 mod paper;
 mod render;
@@ -39,11 +40,12 @@ pub const WIDTH: u32 = 1600;
 /// Height of every figure (px).
 pub const HEIGHT: u32 = 1000;
 /// The files written by [`write_figures`], in order.
-pub const FILES: [&str; 4] = [
+pub const FILES: [&str; 5] = [
     "fig2_task.png",
     "fig3_joints.png",
     "fig4_force_torques.png",
     "fig5_errors.png",
+    "fig6_grasp.png",
 ];
 
 /// The family name the embedded font is registered under.
@@ -106,14 +108,16 @@ pub(crate) fn draw_err<E: fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
 }
 
-/// Writes fig2_task.png, fig3_joints.png, fig4_force_torques.png, fig5_errors.png into `dir`
-/// (created if missing) and returns their paths. `kappa` = (kappa_lo, kappa_hi) funnel bound
-/// factors per component.
+/// Writes fig2_task.png, fig3_joints.png, fig4_force_torques.png, fig5_errors.png and
+/// fig6_grasp.png into `dir` (created if missing) and returns their paths. `kappa` =
+/// (kappa_lo, kappa_hi) funnel bound factors per component; `rating` the grippers' force
+/// and moment rating (N, N m).
 pub fn write_figures(
     dir: &Path,
     primary: &Series,
     secondary: Option<&Series>,
     kappa: ([f64; 4], [f64; 4]),
+    rating: (f64, f64),
 ) -> Result<Vec<PathBuf>, PlotError> {
     ensure_font()?;
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.to_path_buf(), e))?;
@@ -136,6 +140,11 @@ pub fn write_figures(
         &paths[3],
         "Fig. 5  Tracking errors |e| = |X - Xc| (log scale) against the prescribed funnel, motors enabled",
         |a| fig5(a, &runs, kappa),
+    )?;
+    render(
+        &paths[4],
+        "Fig. 6  Grasp loads: internal force and moment, each gripper's load against its rating",
+        |a| grasp::fig6(a, &runs, rating),
     )?;
     Ok(paths)
 }
@@ -299,6 +308,12 @@ mod tests {
                     saturation: 1.0,
                     mode: u8::from(t >= 1.5),
                     contact: Default::default(),
+                    grasp: sim_core::plant::GraspLoads {
+                        left: [20.0 * s, 10.0, 5.0 * s],
+                        right: [-20.0 * s, 12.0, -5.0 * s],
+                        net: [0.0, 22.0, 0.0],
+                        internal: [20.0 * s, -1.0, 5.0 * s],
+                    },
                 }
             })
             .collect()
@@ -339,7 +354,7 @@ mod tests {
     }
 
     #[test]
-    fn writes_four_non_blank_pngs() {
+    fn writes_five_non_blank_pngs() {
         let a = synthetic(2000, 0.0);
         let b = synthetic(2000, 0.7);
         let dir = unique_dir("full");
@@ -354,9 +369,10 @@ mod tests {
                 rows: &b,
             }),
             ([1.0; 4], [1.0, 1.0, 1.0, 0.5]),
+            (30.0, 8.0),
         )
         .unwrap();
-        assert_eq!(paths.len(), 4);
+        assert_eq!(paths.len(), FILES.len());
         for (p, name) in paths.iter().zip(FILES) {
             assert!(p.ends_with(name));
             let rgb = check_png(p);
@@ -380,6 +396,7 @@ mod tests {
             },
             None,
             ([1.0; 4], [1.0; 4]),
+            (f64::INFINITY, f64::INFINITY),
         )
         .unwrap();
         for p in &paths {
@@ -394,9 +411,10 @@ mod tests {
             },
             None,
             ([1.0; 4], [1.0; 4]),
+            (f64::INFINITY, f64::INFINITY),
         )
         .unwrap();
-        assert_eq!(paths.len(), 4);
+        assert_eq!(paths.len(), FILES.len());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
