@@ -282,3 +282,41 @@ fn null_space_torques_change_the_internal_load_only() {
         assert!(change.fold(0.0, f64::max) > 1e-3, "{g0:?} {g1:?}");
     }
 }
+
+/// The squeeze regulator's estimate (controller::squeeze::estimate: the controller's
+/// reduced model, the target's and the right arm's equations) against the plant's lock
+/// multipliers (KKT system) at random moving states and torques, the model exact: the same
+/// internal load and net wrench.
+#[test]
+fn the_controllers_squeeze_estimate_is_the_plants_internal_load() {
+    // The plug inside the jack in most draws: the contact force enters both.
+    let config = PlantConfig {
+        environment: Environment {
+            mouth: 4.5,
+            ..Environment::default()
+        },
+        ..PlantConfig::default()
+    };
+    let p = config.params;
+    let mut r = rng(29);
+    for _ in 0..100 {
+        let (z, zd) = random_closed_state(&mut r, 0.4);
+        let mut plant = Plant::from_state(config, z, zd).unwrap();
+        let red = reduced_model(&p, &plant.q(), &plant.qd()).unwrap();
+        let tau = nalgebra::SVector::<f64, 7>::from_fn(|_, _| uniform(&mut r, -30.0, 30.0));
+        let truth = plant.grasp_loads(&tau.into()).unwrap();
+        let fe = plant.contact(plant.z(), plant.zd()).force;
+        let est = controller::squeeze::estimate(&p, &red, &tau, fe).unwrap();
+        for i in 0..3 {
+            let scale = 1.0 + truth.internal[i].abs();
+            assert!(
+                (est.internal[i] - truth.internal[i]).abs() < 1e-8 * scale,
+                "estimate {:?} vs plant {:?}",
+                est.internal,
+                truth.internal
+            );
+            let scale = 1.0 + truth.net[i].abs();
+            assert!((est.net[i] - truth.net[i]).abs() < 1e-8 * scale);
+        }
+    }
+}

@@ -158,6 +158,40 @@ int main(void) {
     valid_sensors(&s, 1.5);
     CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_ACTIVE);
 
+    /* Time plausibility (issue 19): driving since 1.5 s, at 1.6 s the clock jumps to 24 s,
+     * to 1e300 s, then goes back to 1.0 s: each step refused with zero torques, the mode
+     * kept; the next plausible frame (1.601 s) is controlled, its torques within the bound
+     * that the undisturbed steps before it set. */
+    {
+        static const double jumps[3] = {24.0, 1e300, 1.0};
+        static const uint32_t bits[3] = {DSR_FAULT_TIME_JUMP, DSR_FAULT_TIME_JUMP,
+                                         DSR_FAULT_TIME_NOT_MONOTONIC};
+        double peak = 0.0;
+        int active = 1, k, i;
+        for (k = 1; k <= 100; k++) {
+            valid_sensors(&s, 1.5 + 0.001 * k);
+            active &= dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_ACTIVE;
+            for (i = 0; i < 7; i++) {
+                double a = o.torques[i] < 0.0 ? -o.torques[i] : o.torques[i];
+                peak = a > peak ? a : peak;
+            }
+        }
+        CHECK(active && peak > 0.0);
+        for (k = 0; k < 3; k++) {
+            valid_sensors(&s, jumps[k]);
+            memset(&o, 0xFF, sizeof o);
+            CHECK(dsr_step_f64(c, &s, &o) == DSR_STEP_REFUSED && (o.faults & bits[k]));
+            CHECK(o.mode == DSR_MODE_ACTIVE && o.torques[0] == 0.0 && o.torques[3] == 0.0 &&
+                  o.torques[6] == 0.0);
+        }
+        CHECK(dsr_fault_counts_f64(c, counts, DSR_FAULT_COUNT) == DSR_OK && counts[11] == 2);
+        valid_sensors(&s, 1.601);
+        CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_ACTIVE);
+        for (i = 0; i < 7; i++) {
+            CHECK(o.torques[i] <= 2.0 * peak && -o.torques[i] <= 2.0 * peak);
+        }
+    }
+
     printf("dsr_api_test: %d checks, %d failed\n", checks, failures);
     return failures ? 1 : 0;
 }

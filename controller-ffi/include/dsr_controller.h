@@ -40,14 +40,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 0
+#define DSR_VERSION_MINOR 1
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 65536
+#define DSR_VERSION 65792
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0
@@ -113,8 +113,12 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // bottom; the reference stops short of it (the step is not refused).
 #define DSR_FAULT_FORCE_UNREACHABLE (1 << 10)
 
+// Fault bit: while driving, time advanced by more than `input_limits.time_jump` control
+// periods since the last accepted step (step refused; since 1.1).
+#define DSR_FAULT_TIME_JUMP (1 << 11)
+
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-#define DSR_FAULT_COUNT 11
+#define DSR_FAULT_COUNT 12
 
 // Size of version 1.0 of [`dsr_telemetry_f64`]: the smallest `struct_size` accepted.
 #define DSR_TELEMETRY_F64_V1_SIZE 328

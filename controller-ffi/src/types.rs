@@ -57,8 +57,11 @@ pub const DSR_FAULT_WATCHDOG: u32 = 1 << 9;
 /// Fault bit: pressing mode, the estimated jack cannot give the planned force before its
 /// bottom; the reference stops short of it (the step is not refused).
 pub const DSR_FAULT_FORCE_UNREACHABLE: u32 = 1 << 10;
+/// Fault bit: while driving, time advanced by more than `input_limits.time_jump` control
+/// periods since the last accepted step (step refused; since 1.1).
+pub const DSR_FAULT_TIME_JUMP: u32 = 1 << 11;
 /// Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-pub const DSR_FAULT_COUNT: u32 = 11;
+pub const DSR_FAULT_COUNT: u32 = 12;
 
 const _: () = {
     assert!(DSR_FAULT_INPUT_NON_FINITE == Faults::INPUT_NON_FINITE.0);
@@ -72,6 +75,7 @@ const _: () = {
     assert!(DSR_FAULT_SAFE_MODE == Faults::SAFE_MODE.0);
     assert!(DSR_FAULT_WATCHDOG == Faults::WATCHDOG.0);
     assert!(DSR_FAULT_FORCE_UNREACHABLE == Faults::FORCE_UNREACHABLE.0);
+    assert!(DSR_FAULT_TIME_JUMP == Faults::TIME_JUMP.0);
     assert!(DSR_FAULT_COUNT as usize == Faults::COUNT);
     assert!(DSR_STAGE_STABILIZE == Stage::Stabilize as u32);
     assert!(DSR_STAGE_CLOSE == Stage::Close as u32);

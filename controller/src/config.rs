@@ -10,6 +10,7 @@ use crate::contact::EstimatorConfig;
 use crate::model::params::ParamError;
 use crate::model::Params;
 use crate::real::{c, Real};
+use crate::squeeze::SqueezeConfig;
 
 /// Which control law drives the inner loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -268,7 +269,10 @@ impl<T: Real> FilterConfig<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct InputLimits<T> {
     /// `|x0|, |y0|` (m).
@@ -281,6 +285,20 @@ pub struct InputLimits<T> {
     pub rate: T,
     /// `|Fe|` (N).
     pub force: T,
+    /// Largest advance of the sensor time since the last accepted step, in control periods
+    /// `dt`, while the motors are driven; more is refused (`Faults::TIME_JUMP`). Absent from
+    /// a file: [`InputLimits::DEFAULT_TIME_JUMP`].
+    #[cfg_attr(feature = "serde", serde(default = "InputLimits::default_time_jump"))]
+    pub time_jump: T,
+}
+
+impl<T: Real> InputLimits<T> {
+    /// 20 periods (20 ms at 1 kHz): a few lost frames pass, a clock that jumps does not.
+    pub const DEFAULT_TIME_JUMP: f64 = 20.0;
+    /// [`Self::DEFAULT_TIME_JUMP`] as `T`.
+    pub fn default_time_jump() -> T {
+        c(Self::DEFAULT_TIME_JUMP)
+    }
 }
 
 /// The whole controller configuration.
@@ -330,6 +348,9 @@ pub struct Config<T> {
     pub filter: FilterConfig<T>,
     /// Consecutive refused steps after which the controller latches safe mode.
     pub fault_limit: u32,
+    /// Internal-force (squeeze) regulation (absent from a file: off, the paper's).
+    #[cfg_attr(feature = "serde", serde(default = "SqueezeConfig::off"))]
+    pub squeeze: SqueezeConfig<T>,
 }
 
 /// Why a configuration was refused.
@@ -507,9 +528,11 @@ impl<T: Real> Config<T> {
                 speed: c(100.0),
                 rate: c(100.0),
                 force: c(1e4),
+                time_jump: c(InputLimits::<T>::DEFAULT_TIME_JUMP),
             },
             fault_limit: 50,
             filter: FilterConfig::off(),
+            squeeze: SqueezeConfig::off(),
         }
     }
 
@@ -649,6 +672,13 @@ impl<T: Real> Config<T> {
         positive(key_name!("input_limits.speed"), l.speed)?;
         positive(key_name!("input_limits.rate"), l.rate)?;
         positive(key_name!("input_limits.force"), l.force)?;
+        positive(key_name!("input_limits.time_jump"), l.time_jump)?;
+        if !(l.time_jump >= T::one()) {
+            return Err(err(
+                key_name!("input_limits.time_jump"),
+                ConfigErrorReason::OutOfRange,
+            ));
+        }
         non_negative(
             key_name!("filter.angle_bandwidth"),
             self.filter.angle_bandwidth,
@@ -657,6 +687,15 @@ impl<T: Real> Config<T> {
             key_name!("filter.rate_bandwidth"),
             self.filter.rate_bandwidth,
         )?;
+        for (name, v) in key_names!("squeeze.setpoint", 3)
+            .iter()
+            .zip(self.squeeze.setpoint)
+        {
+            if !v.is_finite() {
+                return Err(err(name, ConfigErrorReason::NonFinite));
+            }
+        }
+        all_non_negative(&key_names!("squeeze.band", 2), &self.squeeze.band)?;
         if self.fault_limit == 0 {
             return Err(err(
                 key_name!("fault_limit"),

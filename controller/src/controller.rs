@@ -7,8 +7,9 @@
 //! prescribed-performance funnel; apply the inner-loop law (PPC with RBF compensation, or
 //! PD); distribute the task command over the actuators; update the network.
 //!
-//! **Safe output.** A refused step (non-finite or implausible sensors, time not advancing,
-//! model or distribution singular, non-finite result) outputs zero torques: the closed chain
+//! **Safe output.** A refused step (non-finite or implausible sensors, time not advancing
+//! or, while driving, jumping by more than `input_limits.time_jump` periods, model or
+//! distribution singular, non-finite result) outputs zero torques: the closed chain
 //! then drifts freely, conserving momentum, and nothing is commanded from data that cannot
 //! be trusted. Internal state is not advanced with such data. After `fault_limit` refused
 //! steps in a row the controller latches `Mode::Safe` (zero torques) until `Reset`.
@@ -34,6 +35,7 @@ use crate::mission::{reference, replan, Stage};
 use crate::model::{reduced_model, task_model, ModelError, RobotVector};
 use crate::rbf::{self, Weights, INPUTS, NEURONS};
 use crate::real::Real;
+use crate::squeeze;
 
 /// One sensor frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -457,6 +459,11 @@ impl<T: Real> Controller<T> {
         if let Some(last) = self.st.last_t {
             if !(s.t > last) {
                 f |= Faults::TIME_NOT_MONOTONIC;
+            } else if self.st.mode == Mode::Active && !(s.t - last <= l.time_jump * self.cfg.dt) {
+                // Driving, the reference is a function of time: a clock that jumps would
+                // make it jump. In Standby or Safe nothing is commanded and the clock may
+                // resynchronize (a pause between frames).
+                f |= Faults::TIME_JUMP;
             }
         }
         f
@@ -651,7 +658,15 @@ impl<T: Real> Controller<T> {
                 tau_x[2] -= fe_used;
             }
             let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
-            let Some(d) = distribute(&reduced.actuation, &tau_c, None, &cfg.torque_limit) else {
+            // The squeeze regulator's preference (off: the minimum-norm distribution; a
+            // singular step of it leaves the minimum norm too).
+            let squeeze = if cfg.squeeze.enabled {
+                squeeze::regulate(&cfg.squeeze, &cfg.model, reduced, &tau_c, fe_used)
+            } else {
+                None
+            };
+            let pref = squeeze.as_ref().map(|s| &s.tau_pref);
+            let Some(d) = distribute(&reduced.actuation, &tau_c, pref, &cfg.torque_limit) else {
                 return self.refuse(Faults::DISTRIBUTION_SINGULAR);
             };
             // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.

@@ -32,13 +32,18 @@ impl Faults {
     /// Pressing mode: the estimated jack cannot give the planned force before its bottom;
     /// the reference stops short of the bottom (not refusing).
     pub const FORCE_UNREACHABLE: Faults = Faults(1 << 10);
+    /// Time advanced by more than `input_limits.time_jump` control periods since the last
+    /// accepted step while the motors were driven: the step was refused (the reference is
+    /// never evaluated at a time that jumped).
+    pub const TIME_JUMP: Faults = Faults(1 << 11);
     /// Number of defined flags.
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 12;
     /// Flags that refuse the step (safe output instead of a control output).
     pub const REFUSING: Faults = Faults(
         Self::INPUT_NON_FINITE.0
             | Self::INPUT_OUT_OF_RANGE.0
             | Self::TIME_NOT_MONOTONIC.0
+            | Self::TIME_JUMP.0
             | Self::MODEL_SINGULAR.0
             | Self::DISTRIBUTION_SINGULAR.0
             | Self::OUTPUT_NON_FINITE.0,

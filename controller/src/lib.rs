@@ -9,7 +9,8 @@
 //! - [`impedance`], [`funnel`], [`rbf`], [`law`]: the outer loop, prescribed performance,
 //!   the network and the inner-loop laws (Section 3).
 //! - [`contact`]: online estimate of the jack's stiffness, damping and the sensor bias.
-//! - [`distribution`]: from task command to the seven actuators.
+//! - [`distribution`]: from task command to the seven actuators; [`squeeze`]: the
+//!   internal-force regulation through its null space.
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
@@ -27,6 +28,7 @@ pub mod mission;
 pub mod model;
 pub mod rbf;
 pub mod real;
+pub mod squeeze;
 
 pub use config::{Config, ConfigError, LawKind, MissionMode, Profile};
 pub use controller::{

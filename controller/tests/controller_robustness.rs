@@ -22,8 +22,12 @@ fn nominal_sensors(t: f64) -> Sensors<f64> {
     }
 }
 
+/// Active since 1.5 s, at 1.6 s. The tests that use it jump the clock on purpose (to a
+/// funnel width, a stage), so its time-jump limit is off; the limit has its own test.
 fn enabled_controller() -> Controller<f64> {
-    let mut c = Controller::new(Config::paper()).unwrap();
+    let mut cfg = Config::paper();
+    cfg.input_limits.time_jump = 1e9;
+    let mut c = Controller::new(cfg).unwrap();
     for k in 0..=1600 {
         c.step(&nominal_sensors(k as f64 * 1e-3));
     }
@@ -378,4 +382,72 @@ fn torque_limits_scale_the_command_and_flag_saturation() {
         saturated += usize::from(out.status.saturated());
     }
     assert!(saturated > 0);
+}
+
+/// Issue 19: while driving, a frame whose time goes back or jumps by more than
+/// `input_limits.time_jump` periods is refused with zero torques, the reference does not
+/// follow it, and the next plausible frame is controlled as if nothing had come; in
+/// Standby the clock may resynchronize; a clock that stays jumped latches Safe.
+#[test]
+fn time_that_jumps_or_goes_back_is_refused_while_driving() {
+    fn check<T: controller::real::Real>(to: fn(f64) -> T) {
+        let sensors = |t: f64| {
+            let n = nominal_sensors(t);
+            Sensors {
+                t: to(t),
+                q: n.q.map(to),
+                qd: n.qd.map(to),
+                fe: to(n.fe),
+            }
+        };
+        let mut c = Controller::<T>::new(Config::<T>::paper()).unwrap();
+        // Standby: a pause between frames (0 -> 1 s) is accepted.
+        assert!(c.step(&sensors(0.0)).status.faults.is_empty());
+        assert!(c.step(&sensors(1.0)).status.faults.is_empty());
+        for k in 1500..=1600 {
+            c.step(&sensors(f64::from(k) * 1e-3));
+        }
+        assert_eq!(c.mode(), Mode::Active);
+        let plan = c.telemetry().x_plan;
+        let mut twin = c.clone();
+        for (t, fault) in [
+            (24.0, Faults::TIME_JUMP),
+            (1e300, Faults::TIME_JUMP),
+            (1.6 + 21e-3, Faults::TIME_JUMP),
+            (1.0, Faults::TIME_NOT_MONOTONIC),
+            (1.6, Faults::TIME_NOT_MONOTONIC),
+        ] {
+            let out = c.step(&sensors(t));
+            // In f32, 1e300 is not finite: refused as such.
+            let fault = if !to(t).is_finite() {
+                Faults::INPUT_NON_FINITE
+            } else {
+                fault
+            };
+            assert!(
+                out.status.faults.contains(fault),
+                "t = {t}: {:?}",
+                out.status
+            );
+            assert!(out.torques.iter().all(|x| *x == T::zero()), "t = {t}");
+            assert_eq!(out.status.mode, Mode::Active);
+            assert_eq!(c.telemetry().x_plan, plan, "the reference must not move");
+        }
+        // The next plausible frame: exactly what a controller that never saw them does.
+        let next = sensors(1.6 + 19e-3);
+        assert_eq!(c.step(&next).torques, twin.step(&next).torques);
+        // A clock that stays jumped: refused until Safe latches.
+        for k in 0..c.config().fault_limit {
+            let out = c.step(&sensors(30.0 + f64::from(k) * 1e-3));
+            assert!(out.torques.iter().all(|x| *x == T::zero()));
+        }
+        assert_eq!(c.mode(), Mode::Safe);
+        let jumped = if to(1e300).is_finite() { 3 } else { 2 };
+        assert_eq!(
+            c.counters().get(Faults::TIME_JUMP),
+            c.config().fault_limit + jumped
+        );
+    }
+    check::<f64>(|x| x);
+    check::<f32>(|x| x as f32);
 }

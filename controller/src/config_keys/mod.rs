@@ -6,7 +6,7 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter, `0x0Cxx` squeeze regulation). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 139;
+pub const KEY_COUNT: usize = 146;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -416,6 +416,7 @@ key_table! {
     0x0902, "input_limits.speed", Num, (input_limits.speed);
     0x0903, "input_limits.rate", Num, (input_limits.rate);
     0x0904, "input_limits.force", Num, (input_limits.force);
+    0x0905, "input_limits.time_jump", Num, (input_limits.time_jump);
     0x0A00, "contact.forgetting", Num, (contact.forgetting);
     0x0A01, "contact.prior_damping", Num, (contact.prior_damping);
     0x0A02, "contact.prior_std[0]", Num, (contact.prior_std[0]);
@@ -433,6 +434,12 @@ key_table! {
     0x0A0E, "contact.plan_time", Num, (contact.plan_time);
     0x0B00, "filter.rate_bandwidth", Num, (filter.rate_bandwidth);
     0x0B01, "filter.angle_bandwidth", Num, (filter.angle_bandwidth);
+    0x0C00, "squeeze.enabled", Flag, (squeeze.enabled);
+    0x0C01, "squeeze.setpoint[0]", Num, (squeeze.setpoint[0]);
+    0x0C02, "squeeze.setpoint[1]", Num, (squeeze.setpoint[1]);
+    0x0C03, "squeeze.setpoint[2]", Num, (squeeze.setpoint[2]);
+    0x0C04, "squeeze.band[0]", Num, (squeeze.band[0]);
+    0x0C05, "squeeze.band[1]", Num, (squeeze.band[1]);
 }
 
 /// The `i`-th key of the table.

@@ -17,6 +17,7 @@ use crate::config::{
 };
 use crate::contact::EstimatorConfig;
 use crate::model::{Link, Params};
+use crate::squeeze::SqueezeConfig;
 
 const fn str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
@@ -163,7 +164,7 @@ covers!(
     Config,
     "",
     [dt, motor_start, auto_enable, law, force_feedforward, torque_limit, fault_limit],
-    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter]
+    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter, squeeze]
 );
 covers!(
     Params,
@@ -238,9 +239,10 @@ covers!(PdConfig, "pd.", [kp, kd]);
 covers!(
     InputLimits,
     "input_limits.",
-    [position, angle, speed, rate, force]
+    [position, angle, speed, rate, force, time_jump]
 );
 covers!(FilterConfig, "filter.", [angle_bandwidth, rate_bandwidth]);
+covers!(SqueezeConfig, "squeeze.", [enabled, setpoint, band]);
 
 /// The table's name of the model parameter `field` as [`crate::model::Params::validated`]
 /// names it (`"links[2].inertia"` is `"model.links[2].inertia"`).
