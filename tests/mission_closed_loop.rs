@@ -259,3 +259,34 @@ fn the_single_precision_controller_meets_every_claim_too() {
         .zip(&run(&scenario).0.rows)
         .any(|(a, b)| a.tau != b.tau));
 }
+
+/// Issue 19, grasp loads: the minimum-norm distribution and the squeeze-regulated one side
+/// by side on the default mission. Regulated, the true internal force stays within 2 N and
+/// the internal moment within 2 N m of the setpoint (0) at every step after the start
+/// transient (enable + 0.1 s), the start transient's peak is bounded by the rating, and
+/// every claim holds; the minimum-norm one twists the target by 18.4 N m in stage 3.
+#[test]
+fn squeeze_regulation_holds_the_internal_load_near_its_setpoint() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim-host/scenarios");
+    let regulated = Scenario::load(&dir.join("squeeze/regulated.toml")).unwrap();
+    assert!(regulated.controller.squeeze.enabled);
+    let (_, base) = run(&Scenario::default());
+    let (record, reg) = run(&regulated);
+    println!("{}\n{}", base.table(), reg.table());
+    assert!(reg.all_pass(), "{}", reg.table());
+    let enabled = reg.enabled_at.unwrap();
+    let mut worst = (0.0f64, 0.0f64);
+    for r in record.rows.iter().filter(|r| r.t >= enabled + 0.1) {
+        worst.0 = worst.0.max(r.grasp.internal_force());
+        worst.1 = worst.1.max(r.grasp.internal_moment());
+    }
+    assert!(worst.0 <= 2.0 && worst.1 <= 2.0, "{worst:?}");
+    let t = reg.grasp.start_transient.unwrap();
+    let g = &reg.grasp;
+    assert!(t.peak_force <= g.force_rating && t.peak_moment <= g.moment_rating);
+    // The baseline as measured: the twist in stage 3, the transient far larger.
+    let stage3 = base.grasp.stages_settled[2].unwrap();
+    assert!(stage3.peak_moment > 18.0, "{stage3:?}");
+    let bt = base.grasp.start_transient.unwrap();
+    assert!(bt.peak_force > 10.0 * t.peak_force && bt.peak_moment > 10.0 * t.peak_moment);
+}

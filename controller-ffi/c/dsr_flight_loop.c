@@ -87,6 +87,7 @@ int main(int argc, char **argv) {
     const char *input = NULL, *out_path = NULL;
     dsr_config cfg;
     dsr_config_error err;
+    int time_jump_set = 0;
     FILE *f, *out = NULL;
     unsigned char *table;
     long size;
@@ -124,6 +125,7 @@ int main(int argc, char **argv) {
             char *eq;
             unsigned long key = strtoul(argv[++i], &eq, 0);
             if (*eq != '=' || key > 0xFFFF) return usage();
+            time_jump_set |= key == 0x0905;
             st = dsr_config_set(&cfg, (uint16_t)key, strtod(eq + 1, NULL));
             if (st != DSR_OK) {
                 fprintf(stderr, "--set %s: status %d\n", argv[i], (int)st);
@@ -151,6 +153,11 @@ int main(int argc, char **argv) {
         return 1;
     }
     fclose(f);
+    /* The recorded windows jump the clock forward while driving (2.95 s -> 9.9 s, ...): the
+     * time-jump limit (input_limits.time_jump, 0x0905) is lifted for them unless --set. */
+    if (layout == MISSION_WINDOWS && !time_jump_set && dsr_config_set(&cfg, 0x0905, 1e9) != DSR_OK) {
+        return 2;
+    }
     if (layout == MISSION_WINDOWS && mission_step_index(layout, rows - 1) == 0xFFFFFFFFu) {
         fprintf(stderr, "%s: %lu rows, more than the windows layout holds\n", input,
                 (unsigned long)rows);

@@ -162,6 +162,9 @@ int main(void) {
     if (dsr_panic_canary((uint32_t)rows) == 0) return 1;
 #endif
     dsr_config_init(&cfg);
+    /* The recorded windows jump the clock forward while driving (2.95 s -> 9.9 s, ...): the
+     * time-jump limit (input_limits.time_jump, 0x0905) is lifted for this replay. */
+    if (dsr_config_set(&cfg, 0x0905, 1e9) != DSR_OK) return 1;
     st = INIT(storage.bytes, sizeof storage.bytes, &cfg, &err, &c);
     if (st != DSR_OK) {
         semihost_write0("m4f: init refused the paper configuration\n");

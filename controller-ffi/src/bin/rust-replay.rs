@@ -67,7 +67,11 @@ fn replay<T: Real>(
     telemetry_size: u32,
     put: fn(&mut Vec<u8>, T),
 ) -> Result<Vec<u8>, String> {
-    let mut c = Controller::<T>::new(Config::paper()).map_err(|e| e.to_string())?;
+    // The windows jump the clock forward while driving: the time-jump limit is lifted (as
+    // the C programs do, key 0x0905).
+    let mut cfg = Config::<T>::paper();
+    cfg.input_limits.time_jump = controller::real::c(1e9);
+    let mut c = Controller::<T>::new(cfg).map_err(|e| e.to_string())?;
     let steps = WINDOWS.iter().flat_map(|&(s, n)| s..s + n);
     let rows = table.chunks_exact(76);
     if rows.len() != 3000 {

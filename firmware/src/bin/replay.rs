@@ -43,7 +43,10 @@ fn status_code(o: &Output<S>) -> u32 {
 
 #[entry]
 fn main() -> ! {
-    let Ok(mut c) = Controller::<S>::new(Config::paper()) else {
+    // The windows jump the clock forward while driving: the time-jump limit is lifted.
+    let mut cfg = Config::<S>::paper();
+    cfg.input_limits.time_jump = 1e9;
+    let Ok(mut c) = Controller::<S>::new(cfg) else {
         defmt::println!("paper configuration refused");
         exit(1)
     };

@@ -197,6 +197,9 @@ fn window(w: usize) -> impl Iterator<Item = (usize, S)> {
 fn config(law: LawKind) -> Config<S> {
     let mut cfg = Config::<S>::paper();
     cfg.law = law;
+    // The windows jump the clock forward while driving: the time-jump limit is lifted
+    // (its check costs the same either way).
+    cfg.input_limits.time_jump = 1e9;
     cfg
 }
 
