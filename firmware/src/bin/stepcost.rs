@@ -341,6 +341,22 @@ fn run_law(law: LawKind, name: &'static str, overhead: u32, ok: &mut bool) -> u3
     }
     finish(&saturation, &mut worst, ok);
 
+    // Squeeze regulation on (docs/CONTROLLER.md): the first window.
+    let mut cfg = config(law);
+    cfg.squeeze.enabled = true;
+    let mut squeeze = Category::new("squeeze");
+    if let Ok(mut c) = Controller::new(cfg) {
+        for (j, t) in window(0) {
+            if let Some(s) = recorded(j, t) {
+                let m = measured_step(&mut c, &s, overhead);
+                if m.out.status.mode == Mode::Active {
+                    squeeze.push(&m);
+                }
+            }
+        }
+    }
+    finish(&squeeze, &mut worst, ok);
+
     // Faults: refused inputs of every kind, then refusals up to the Safe latch, then valid
     // inputs while latched Safe.
     let mut fault = Category::new("fault");
