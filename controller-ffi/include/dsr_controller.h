@@ -114,8 +114,12 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // bottom; the reference stops short of it (the step is not refused).
 #define DSR_FAULT_FORCE_UNREACHABLE (1u << 10)
 
+// Fault bit: while driving, time advanced by more than `input_limits.time_jump` control
+// periods since the last accepted step (step refused; since 1.1).
+#define DSR_FAULT_TIME_JUMP (1u << 11)
+
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-#define DSR_FAULT_COUNT 11u
+#define DSR_FAULT_COUNT 12u
 
 // Size of version 1.0 of [`dsr_telemetry_f64`]: the smallest `struct_size` accepted.
 #define DSR_TELEMETRY_F64_V1_SIZE 328u

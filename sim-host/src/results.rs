@@ -415,11 +415,13 @@ pub fn write_figures(dir: &Path, runs: &[Finished]) -> Result<Vec<PathBuf>, Resu
     let primary = series(first);
     let secondary = runs.get(1).map(series);
     let f = &first.scenario.controller.funnel;
+    let g = &first.scenario.gripper;
     Ok(plots::write_figures(
         dir,
         &primary,
         secondary.as_ref(),
         (f.kappa_lo, f.kappa_hi),
+        (g.force_rating, g.moment_rating),
     )?)
 }
 

@@ -202,6 +202,9 @@ fn window(w: usize) -> impl Iterator<Item = (usize, S)> {
 fn config(law: LawKind) -> Config<S> {
     let mut cfg = Config::<S>::paper();
     cfg.law = law;
+    // The windows jump the clock forward while driving: the time-jump limit is lifted
+    // (its check costs the same either way).
+    cfg.input_limits.time_jump = 1e9;
     cfg
 }
 
@@ -351,6 +354,22 @@ fn run_law(law: LawKind, name: &'static str, overhead: u32, ok: &mut bool) -> u3
     let mut cfg = config(law);
     cfg.torque_limit = [0.05; 7];
     finish(&replayed("saturation", cfg, 0, overhead), &mut worst, ok);
+
+    // Squeeze regulation on (docs/CONTROLLER.md): the first window.
+    let mut cfg = config(law);
+    cfg.squeeze.enabled = true;
+    let mut squeeze = Category::new("squeeze");
+    if let Ok(mut c) = Controller::new(cfg) {
+        for (j, t) in window(0) {
+            if let Some(s) = recorded(j, t) {
+                let m = measured_step(&mut c, &s, overhead);
+                if m.out.status.mode == Mode::Active {
+                    squeeze.push(&m);
+                }
+            }
+        }
+    }
+    finish(&squeeze, &mut worst, ok);
 
     // Faults: refused inputs of every kind, then refusals up to the Safe latch, then valid
     // inputs while latched Safe.
