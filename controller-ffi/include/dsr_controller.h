@@ -113,8 +113,16 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // bottom; the reference stops short of it (the step is not refused).
 #define DSR_FAULT_FORCE_UNREACHABLE (1 << 10)
 
+// Fault bit: an actuator did not follow its command (saturation the controller was not
+// told of); the start is shaped again, slower (the step is not refused).
+#define DSR_FAULT_ACTUATOR_MISMATCH (1 << 11)
+
+// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
+// transition within the torque limits before stage 2); the motors stay off.
+#define DSR_FAULT_START_REFUSED (1 << 12)
+
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-#define DSR_FAULT_COUNT 11
+#define DSR_FAULT_COUNT 13
 
 // Size of version 1.0 of [`dsr_telemetry_f64`]: the smallest `struct_size` accepted.
 #define DSR_TELEMETRY_F64_V1_SIZE 328

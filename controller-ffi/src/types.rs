@@ -57,8 +57,14 @@ pub const DSR_FAULT_WATCHDOG: u32 = 1 << 9;
 /// Fault bit: pressing mode, the estimated jack cannot give the planned force before its
 /// bottom; the reference stops short of it (the step is not refused).
 pub const DSR_FAULT_FORCE_UNREACHABLE: u32 = 1 << 10;
+/// Fault bit: an actuator did not follow its command (saturation the controller was not
+/// told of); the start is shaped again, slower (the step is not refused).
+pub const DSR_FAULT_ACTUATOR_MISMATCH: u32 = 1 << 11;
+/// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
+/// transition within the torque limits before stage 2); the motors stay off.
+pub const DSR_FAULT_START_REFUSED: u32 = 1 << 12;
 /// Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-pub const DSR_FAULT_COUNT: u32 = 11;
+pub const DSR_FAULT_COUNT: u32 = 13;
 
 const _: () = {
     assert!(DSR_FAULT_INPUT_NON_FINITE == Faults::INPUT_NON_FINITE.0);
@@ -72,6 +78,8 @@ const _: () = {
     assert!(DSR_FAULT_SAFE_MODE == Faults::SAFE_MODE.0);
     assert!(DSR_FAULT_WATCHDOG == Faults::WATCHDOG.0);
     assert!(DSR_FAULT_FORCE_UNREACHABLE == Faults::FORCE_UNREACHABLE.0);
+    assert!(DSR_FAULT_ACTUATOR_MISMATCH == Faults::ACTUATOR_MISMATCH.0);
+    assert!(DSR_FAULT_START_REFUSED == Faults::START_REFUSED.0);
     assert!(DSR_FAULT_COUNT as usize == Faults::COUNT);
     assert!(DSR_STAGE_STABILIZE == Stage::Stabilize as u32);
     assert!(DSR_STAGE_CLOSE == Stage::Close as u32);

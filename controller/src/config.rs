@@ -263,6 +263,63 @@ impl<T: Real> FilterConfig<T> {
     }
 }
 
+/// What the controller knows of its actuators beyond their torque limits, and how it uses
+/// that authority (**ours**; docs/CONTROLLER.md "Within the actuators").
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct ActuatorModel<T> {
+    /// Momentum the carrier's reaction wheel can store (N m s); `+inf`: unlimited.
+    pub wheel_momentum: T,
+    /// Thrusters unload the wheel (its momentum is then not a bound on the start).
+    pub dumping: bool,
+    /// Start from where the robot is at enable and join the plan over a transition shaped
+    /// to the torque limits (false: the paper's reference, a step at enable).
+    pub shaped_start: bool,
+    /// Fraction of each torque limit the start transition may ask for, `(0, 1]`.
+    pub start_authority: T,
+    /// Shortest start transition (s).
+    pub start_time: T,
+    /// Mismatch detection: an actuator that does not follow is flagged when the filtered
+    /// acceleration residual exceeds this fraction of the commanded acceleration (plus
+    /// `mismatch_floor`); `+inf`: off.
+    pub mismatch_ratio: T,
+    /// Floor of the mismatch test (task acceleration, SI).
+    pub mismatch_floor: T,
+    /// Bandwidth of the residual's low-pass (Hz).
+    pub mismatch_bandwidth: T,
+}
+
+impl<T: Real> ActuatorModel<T> {
+    /// The paper's: unlimited wheel, no shaping, no mismatch detection.
+    pub fn paper() -> Self {
+        Self {
+            wheel_momentum: c(f64::INFINITY),
+            dumping: false,
+            shaped_start: false,
+            start_authority: c(0.5),
+            start_time: c(1.0),
+            mismatch_ratio: c(f64::INFINITY),
+            mismatch_floor: c(0.05),
+            mismatch_bandwidth: c(5.0),
+        }
+    }
+
+    /// A flight carrier's (docs/MODEL.md "flight profile"): a 20 N m s wheel, shaped start,
+    /// mismatch detection on.
+    pub fn flight() -> Self {
+        Self {
+            wheel_momentum: c(20.0),
+            shaped_start: true,
+            mismatch_ratio: c(0.5),
+            ..Self::paper()
+        }
+    }
+}
+
 /// Limits beyond which a sensor frame is refused as out of range (**ours**).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
@@ -325,6 +382,9 @@ pub struct Config<T> {
     pub torque_limit: [T; 7],
     /// Sensor plausibility limits.
     pub input_limits: InputLimits<T>,
+    /// What the controller knows of its actuators (absent from a file: the paper's).
+    #[cfg_attr(feature = "serde", serde(default = "ActuatorModel::paper"))]
+    pub actuators: ActuatorModel<T>,
     /// Measurement filtering (absent from a file: off).
     #[cfg_attr(feature = "serde", serde(default = "FilterConfig::off"))]
     pub filter: FilterConfig<T>,
@@ -510,7 +570,26 @@ impl<T: Real> Config<T> {
             },
             fault_limit: 50,
             filter: FilterConfig::off(),
+            actuators: ActuatorModel::paper(),
         }
+    }
+
+    /// A flight configuration: the paper's mission and gains within a flight carrier's
+    /// actuators: carrier 10 N m, joints 50 N m, a 20 N m s wheel, the start shaped to them
+    /// and mismatch detection on (docs/MODEL.md "flight profile").
+    pub fn flight() -> Self {
+        let mut cfg = Self::paper();
+        cfg.torque_limit = [
+            c(10.0),
+            c(50.0),
+            c(50.0),
+            c(50.0),
+            c(50.0),
+            c(50.0),
+            c(50.0),
+        ];
+        cfg.actuators = ActuatorModel::flight();
+        cfg
     }
 
     /// Validates every field; the error names the first bad one.
@@ -643,6 +722,32 @@ impl<T: Real> Config<T> {
                 return Err(err(f, ConfigErrorReason::NonPositive));
             }
         }
+        let a = &self.actuators;
+        if !(a.wheel_momentum > T::zero()) {
+            return Err(err(
+                key_name!("actuators.wheel_momentum"),
+                ConfigErrorReason::NonPositive,
+            ));
+        }
+        positive(key_name!("actuators.start_authority"), a.start_authority)?;
+        if a.start_authority > T::one() {
+            return Err(err(
+                key_name!("actuators.start_authority"),
+                ConfigErrorReason::OutOfRange,
+            ));
+        }
+        non_negative(key_name!("actuators.start_time"), a.start_time)?;
+        if !(a.mismatch_ratio > T::zero()) {
+            return Err(err(
+                key_name!("actuators.mismatch_ratio"),
+                ConfigErrorReason::NonPositive,
+            ));
+        }
+        non_negative(key_name!("actuators.mismatch_floor"), a.mismatch_floor)?;
+        positive(
+            key_name!("actuators.mismatch_bandwidth"),
+            a.mismatch_bandwidth,
+        )?;
         let l = &self.input_limits;
         positive(key_name!("input_limits.position"), l.position)?;
         positive(key_name!("input_limits.angle"), l.angle)?;

@@ -28,12 +28,14 @@ use crate::distribution::distribute;
 use crate::faults::{FaultCounters, Faults};
 use crate::filter::{coefficient, CoordinateFilter, RateFilter};
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
+use crate::guidance::{momentum_about_com, transition_time, Shape};
 use crate::impedance::Admittance;
 use crate::law::{pd_force, ppc_error_acceleration};
-use crate::mission::{reference, replan, Stage};
+use crate::mismatch::Residual;
+use crate::mission::{reference, replan, Reference, Stage, STAGE_2_START};
 use crate::model::{reduced_model, task_model, ModelError, RobotVector};
 use crate::rbf::{self, Weights, INPUTS, NEURONS};
-use crate::real::Real;
+use crate::real::{c, Real};
 
 /// One sensor frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -267,6 +269,13 @@ struct State<T: Real> {
     coordinate_filter: CoordinateFilter<T>,
     /// Time of the last accepted frame, for the filters' propagation.
     filtered_t: Option<T>,
+    /// The start transition in force (shaped guidance).
+    shape: Shape<T>,
+    /// Momentum the carrier's wheel has taken from the commanded `tau0` (N m s; kept over
+    /// Reset: it is the wheel's, not the loops').
+    wheel: T,
+    /// The dynamics' residual (mismatch detection).
+    residual: Residual<T>,
 }
 
 impl<T: Real> State<T> {
@@ -302,6 +311,9 @@ impl<T: Real> State<T> {
             rate_filter: RateFilter::new(),
             coordinate_filter: CoordinateFilter::new(),
             filtered_t: None,
+            shape: Shape::none(),
+            wheel: T::zero(),
+            residual: Residual::new(),
         }
     }
 }
@@ -359,6 +371,7 @@ impl<T: Real> Controller<T> {
         self.st.initial = old.initial;
         self.st.activations = old.activations;
         self.st.telemetry = old.telemetry;
+        self.st.wheel = old.wheel;
         Ok(())
     }
 
@@ -388,6 +401,16 @@ impl<T: Real> Controller<T> {
     /// before the first.
     pub fn telemetry(&self) -> &Telemetry<T> {
         &self.st.telemetry
+    }
+
+    /// Momentum the carrier's wheel has taken, from the commanded carrier torque (N m s).
+    pub fn wheel_momentum(&self) -> T {
+        self.st.wheel
+    }
+
+    /// The start transition in force: `(start, duration)` (s); duration 0: none.
+    pub fn transition(&self) -> (T, T) {
+        (self.st.shape.start, self.st.shape.duration)
     }
 
     /// The contact estimator (its state, covariance and flag counters).
@@ -422,6 +445,7 @@ impl<T: Real> Controller<T> {
                 self.st.activations = old.activations;
                 self.st.last_t = old.last_t;
                 self.st.telemetry = old.telemetry;
+                self.st.wheel = old.wheel;
                 // Not the initial Standby: Reset never restarts the motors by itself.
                 self.st.initial = false;
             }
@@ -512,6 +536,52 @@ impl<T: Real> Controller<T> {
         (q, qd)
     }
 
+    /// The start transition at enable (guidance.rs); `None`: the start is refused (the
+    /// wheel cannot absorb the chain's momentum, or the transition the limits allow does
+    /// not end before stage 2).
+    #[allow(clippy::too_many_arguments)]
+    fn start_shape(
+        &self,
+        reduced: &crate::model::ReducedModel<T>,
+        task: &crate::model::TaskModel<T>,
+        qd: &RobotVector<T>,
+        x: &[T; 4],
+        x_d: &[T; 4],
+        plan: &Reference<T>,
+        t: T,
+    ) -> Option<Shape<T>> {
+        let a = &self.cfg.actuators;
+        let bounded_wheel = a.wheel_momentum.is_finite() && !a.dumping;
+        if !a.shaped_start && !bounded_wheel {
+            return Some(Shape::none());
+        }
+        let momentum = momentum_about_com(reduced, qd);
+        if bounded_wheel && !(momentum.abs() <= a.wheel_momentum) {
+            return None;
+        }
+        if !a.shaped_start {
+            return Some(Shape::none());
+        }
+        let e0 = sub(x, &plan.x);
+        let e0_d = sub(x_d, &plan.xd);
+        let duration = transition_time(
+            reduced,
+            task,
+            &e0,
+            &e0_d,
+            if a.dumping { T::zero() } else { momentum },
+            &self.cfg.torque_limit,
+            a.start_authority,
+            a.start_time,
+        )?;
+        (t + duration <= c::<T>(STAGE_2_START)).then_some(Shape {
+            e0,
+            e0_d,
+            start: t,
+            duration,
+        })
+    }
+
     /// One control step.
     pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
         let input = self.check(s);
@@ -568,11 +638,48 @@ impl<T: Real> Controller<T> {
             MissionMode::Docking | MissionMode::Pressing => s.fe - estimate.bias,
         };
 
+        let x: [T; 4] = task.x.into();
+        let x_d: [T; 4] = task.xd.into();
+        let was_active = self.st.mode == Mode::Active;
+        let mut faults = Faults::NONE;
+        let mut enabled_now = false;
+        if self.st.mode == Mode::Standby
+            && ((self.st.initial && cfg.auto_enable) || self.st.enable_requested)
+            && s.t >= cfg.motor_start
+        {
+            self.st.enable_requested = false;
+            match self.start_shape(reduced, task, &qd, &x, &x_d, &reference, s.t) {
+                Some(shape) => {
+                    self.st.shape = shape;
+                    self.st.enabled_at = s.t;
+                    self.st.activations = self.st.activations.saturating_add(1);
+                    self.st.residual = Residual::new();
+                    self.st.set_mode(Mode::Active);
+                    enabled_now = true;
+                }
+                None => {
+                    // Refused: the motors stay off; an Enable may try again.
+                    self.st.initial = false;
+                    faults |= Faults::START_REFUSED;
+                }
+            }
+        }
+        let cfg = &self.cfg;
+        // The shaped start: the plan plus the offset that joins it (guidance.rs).
+        let plan = reference;
+        let mut reference = reference;
+        if self.st.shape.active(s.t) {
+            let [d, d_d, d_dd] = self.st.shape.offset(s.t);
+            reference.x = add(&reference.x, &d);
+            reference.xd = add(&reference.xd, &d_d);
+            reference.xdd = add(&reference.xdd, &d_dd);
+        }
+
         // Impedance outer loop, off in stage 1 and while not driving.
         let fe = [z, z, fe_used, z];
         let fd = [z, z, reference.force, z];
         let mut next_admittance = self.st.admittance;
-        if self.st.mode == Mode::Active && reference.stage != Stage::Stabilize {
+        if was_active && reference.stage != Stage::Stabilize {
             next_admittance.update(&cfg.impedance, &sub(&fe, &fd), cfg.dt);
         } else {
             next_admittance = Admittance::rest();
@@ -580,25 +687,15 @@ impl<T: Real> Controller<T> {
         let xc = add(&reference.x, &next_admittance.eps);
         let xc_d = add(&reference.xd, &next_admittance.eps_d);
         let xc_dd = add(&reference.xdd, &next_admittance.eps_dd);
-        let x: [T; 4] = task.x.into();
-        let x_d: [T; 4] = task.xd.into();
         let e = sub(&x, &xc);
         let e_d = sub(&x_d, &xc_d);
 
-        let mut faults = Faults::NONE;
-        if self.st.mode == Mode::Standby
-            && ((self.st.initial && cfg.auto_enable) || self.st.enable_requested)
-            && s.t >= cfg.motor_start
-        {
+        if enabled_now {
             let (mu0, widened) = initial_mu0(&cfg.funnel, &e);
             if widened {
                 faults |= Faults::FUNNEL_WIDENED;
             }
             self.st.mu0 = mu0;
-            self.st.enabled_at = s.t;
-            self.st.enable_requested = false;
-            self.st.activations = self.st.activations.saturating_add(1);
-            self.st.set_mode(Mode::Active);
         }
         let active = self.st.mode == Mode::Active;
         let elapsed = if active { s.t - self.st.enabled_at } else { z };
@@ -639,19 +736,32 @@ impl<T: Real> Controller<T> {
         let mut tau_x = [z; 4];
         let mut saturation = T::one();
         if active {
+            let mut expected_ppc = [z; 4];
             tau_x = match cfg.law {
                 LawKind::Ppc => {
                     let edd = ppc_error_acceleration(&cfg.ppc, &perf, &tr, &e, &e_d, &rho);
-                    let xdd = Vector4::from(add(&xc_dd, &edd));
+                    expected_ppc = add(&xc_dd, &edd);
+                    let xdd = Vector4::from(expected_ppc);
                     (task.mass * xdd + task.bias).into()
                 }
                 LawKind::Pd => pd_force(&cfg.pd, &e, &e_d),
             };
+            let tau_pd = tau_x;
             if cfg.force_feedforward {
                 tau_x[2] -= fe_used;
             }
             let tau_c = task.jacobian.transpose() * Vector4::from(tau_x);
-            let Some(d) = distribute(&reduced.actuation, &tau_c, None, &cfg.torque_limit) else {
+            let hi = cfg.torque_limit;
+            let mut lo = hi.map(|l| -l);
+            let mut hi = hi;
+            let a = &cfg.actuators;
+            if a.wheel_momentum.is_finite() && !a.dumping {
+                // The wheel takes -tau0 dt: within its capacity on either side.
+                let (cap, h) = (a.wheel_momentum, self.st.wheel);
+                hi[0] = hi[0].min(((cap + h) / cfg.dt).max(z));
+                lo[0] = lo[0].max(((h - cap) / cfg.dt).min(z));
+            }
+            let Some(d) = distribute(&reduced.actuation, &tau_c, None, &lo, &hi) else {
                 return self.refuse(Faults::DISTRIBUTION_SINGULAR);
             };
             // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
@@ -662,6 +772,49 @@ impl<T: Real> Controller<T> {
             }
             torques = d.torques.into();
             saturation = d.scale;
+            self.st.wheel -= torques[0] * cfg.dt;
+            if a.mismatch_ratio.is_finite() {
+                // The acceleration this command should give (mismatch.rs), when it was met.
+                let expect = if d.scale < T::one() {
+                    None
+                } else {
+                    match cfg.law {
+                        LawKind::Ppc => Some(expected_ppc),
+                        LawKind::Pd => task
+                            .mass
+                            .cholesky()
+                            .map(|m| m.solve(&(Vector4::from(tau_pd) - task.bias)).into()),
+                    }
+                };
+                let lambda = coefficient(a.mismatch_bandwidth, cfg.dt).unwrap_or(T::one());
+                let beyond = self.st.residual.update(
+                    &x_d,
+                    expect,
+                    lambda,
+                    cfg.dt,
+                    a.mismatch_ratio,
+                    a.mismatch_floor,
+                );
+                if beyond {
+                    faults |= Faults::ACTUATOR_MISMATCH;
+                    // Slower from where the robot is (once per transition).
+                    if !self.st.shape.active(s.t) {
+                        let xc_plan = add(&plan.x, &next_admittance.eps);
+                        let xc_plan_d = add(&plan.xd, &next_admittance.eps_d);
+                        self.st.shape = Shape {
+                            e0: sub(&x, &xc_plan),
+                            e0_d: sub(&x_d, &xc_plan_d),
+                            start: s.t,
+                            duration: (self.st.shape.duration * c::<T>(2.0))
+                                .max(a.start_time)
+                                .max(c::<T>(0.5)),
+                        };
+                        self.st.enabled_at = s.t;
+                        self.st.mu0 = initial_mu0(&cfg.funnel, &[z; 4]).0;
+                        self.st.residual = Residual::new();
+                    }
+                }
+            }
             if tr.iter().any(|t| t.clamped) {
                 faults |= Faults::FUNNEL_EDGE;
             }
@@ -690,7 +843,7 @@ impl<T: Real> Controller<T> {
         self.st.telemetry = Telemetry {
             x,
             x_d,
-            x_plan: reference.x,
+            x_plan: plan.x,
             xc,
             e,
             e_d,

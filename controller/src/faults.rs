@@ -32,8 +32,15 @@ impl Faults {
     /// Pressing mode: the estimated jack cannot give the planned force before its bottom;
     /// the reference stops short of the bottom (not refusing).
     pub const FORCE_UNREACHABLE: Faults = Faults(1 << 10);
+    /// An actuator did not follow its command (saturation the controller was not told of):
+    /// the acceleration residual exceeded its bound; the start is shaped again from where
+    /// the robot is, slower (not refusing).
+    pub const ACTUATOR_MISMATCH: Faults = Faults(1 << 11);
+    /// The start was refused: the momentum to absorb exceeds the wheel's capacity, or the
+    /// transition the torque limits allow does not end before stage 2 (motors stay off).
+    pub const START_REFUSED: Faults = Faults(1 << 12);
     /// Number of defined flags.
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 13;
     /// Flags that refuse the step (safe output instead of a control output).
     pub const REFUSING: Faults = Faults(
         Self::INPUT_NON_FINITE.0

@@ -9,7 +9,9 @@
 //! - [`impedance`], [`funnel`], [`rbf`], [`law`]: the outer loop, prescribed performance,
 //!   the network and the inner-loop laws (Section 3).
 //! - [`contact`]: online estimate of the jack's stiffness, damping and the sensor bias.
-//! - [`distribution`]: from task command to the seven actuators.
+//! - [`distribution`]: from task command to the seven actuators, within their limits.
+//! - [`guidance`], [`mismatch`]: the start shaped to the actuators, the wheel's momentum,
+//!   an actuator that does not follow.
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
@@ -21,14 +23,16 @@ pub mod distribution;
 pub mod faults;
 pub mod filter;
 pub mod funnel;
+pub mod guidance;
 pub mod impedance;
 pub mod law;
+pub mod mismatch;
 pub mod mission;
 pub mod model;
 pub mod rbf;
 pub mod real;
 
-pub use config::{Config, ConfigError, LawKind, MissionMode, Profile};
+pub use config::{ActuatorModel, Config, ConfigError, LawKind, MissionMode, Profile};
 pub use controller::{
     Command, ContactTelemetry, Controller, Mode, Output, Sensors, Status, Telemetry,
 };

@@ -227,12 +227,16 @@ pub fn fly_each(
         let act = timing.actuate(out.torques);
         // The torques that act over the coming step (the trace's tau columns): the
         // actuators' output once the command has arrived.
-        let first = if act.split > 0.0 {
-            Some(actuators.deliver(&act.before, act.split))
+        let (first, clipped_first) = if act.split > 0.0 {
+            (
+                Some(actuators.deliver(&act.before, act.split)),
+                actuators.clipped(),
+            )
         } else {
-            None
+            (None, 0)
         };
         let applied = actuators.deliver(&act.after, dt - act.split);
+        let clipped = clipped_first | actuators.clipped();
         let mut row = TraceRow::new(
             t,
             &plant,
@@ -242,6 +246,7 @@ pub fn fly_each(
             &reply,
         );
         row.tau = applied;
+        row.clipped = clipped;
         // The nominal plan is the host's to know: over a link the controller's telemetry
         // is decimated and held, and would lag the ramp. What the controller re-planned
         // for its estimate of the jack only it knows: Fd in docking, Xd3 and Fd in

@@ -134,6 +134,9 @@ pub struct TraceRow {
     pub mode: u8,
     /// The contact.
     pub contact: ContactRow,
+    /// What the plant's actuators clipped over the step (not a trace column): bit `i`
+    /// actuator `i`, bit 7 the wheel's momentum (`world::actuators::WHEEL_FULL`).
+    pub clipped: u8,
 }
 
 /// The contact in one step: what the plant did, what the sensor read, what the controller
@@ -211,6 +214,7 @@ impl TraceRow {
                 est: tel.contact,
                 ctrl: [tel.x_plan[2], tel.fd],
             },
+            clipped: 0,
         }
     }
 

@@ -6,7 +6,7 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter, `0x0Cxx` actuator model). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 139;
+pub const KEY_COUNT: usize = 147;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -433,6 +433,14 @@ key_table! {
     0x0A0E, "contact.plan_time", Num, (contact.plan_time);
     0x0B00, "filter.rate_bandwidth", Num, (filter.rate_bandwidth);
     0x0B01, "filter.angle_bandwidth", Num, (filter.angle_bandwidth);
+    0x0C00, "actuators.wheel_momentum", Lim, (actuators.wheel_momentum);
+    0x0C01, "actuators.dumping", Flag, (actuators.dumping);
+    0x0C02, "actuators.shaped_start", Flag, (actuators.shaped_start);
+    0x0C03, "actuators.start_authority", Num, (actuators.start_authority);
+    0x0C04, "actuators.start_time", Num, (actuators.start_time);
+    0x0C05, "actuators.mismatch_ratio", Lim, (actuators.mismatch_ratio);
+    0x0C06, "actuators.mismatch_floor", Num, (actuators.mismatch_floor);
+    0x0C07, "actuators.mismatch_bandwidth", Num, (actuators.mismatch_bandwidth);
 }
 
 /// The `i`-th key of the table.

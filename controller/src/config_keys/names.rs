@@ -12,8 +12,8 @@
 
 use super::{KEY_COUNT, NAMES};
 use crate::config::{
-    Config, FilterConfig, FunnelConfig, ImpedanceConfig, InputLimits, MissionConfig, PdConfig,
-    PpcConfig, RbfConfig,
+    ActuatorModel, Config, FilterConfig, FunnelConfig, ImpedanceConfig, InputLimits, MissionConfig,
+    PdConfig, PpcConfig, RbfConfig,
 };
 use crate::contact::EstimatorConfig;
 use crate::model::{Link, Params};
@@ -163,7 +163,7 @@ covers!(
     Config,
     "",
     [dt, motor_start, auto_enable, law, force_feedforward, torque_limit, fault_limit],
-    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter]
+    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter, actuators]
 );
 covers!(
     Params,
@@ -241,6 +241,20 @@ covers!(
     [position, angle, speed, rate, force]
 );
 covers!(FilterConfig, "filter.", [angle_bandwidth, rate_bandwidth]);
+covers!(
+    ActuatorModel,
+    "actuators.",
+    [
+        wheel_momentum,
+        dumping,
+        shaped_start,
+        start_authority,
+        start_time,
+        mismatch_ratio,
+        mismatch_floor,
+        mismatch_bandwidth
+    ]
+);
 
 /// The table's name of the model parameter `field` as [`crate::model::Params::validated`]
 /// names it (`"links[2].inertia"` is `"model.links[2].inertia"`).

@@ -136,6 +136,23 @@ pub struct ContactSummary {
 /// fraction of the full depth (the last 10 % of the planned insertion).
 pub const FORCE_WINDOW_FRACTION: f64 = 0.9;
 
+/// The actuators over the flight (issue 17 item 22, issue 19).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ActuatorSummary {
+    /// Steps in which the plant's actuators clipped the command (any actuator).
+    pub plant_saturated_steps: usize,
+    /// Of those, per actuator `[tau0, tau1..tau6]`, and the wheel full (last).
+    pub plant_saturated_by: [usize; 8],
+    /// Steps with `ACTUATOR_MISMATCH` (an actuator not following, seen by the controller).
+    pub mismatch_steps: usize,
+    /// First `ACTUATOR_MISMATCH` (s).
+    pub mismatch_from: Option<f64>,
+    /// The start was refused (`START_REFUSED`), first at (s).
+    pub start_refused_at: Option<f64>,
+    /// The shaped start: the last step (s) whose reference was off the plan in stage 1.
+    pub transition_until: Option<f64>,
+}
+
 /// The whole summary.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -183,8 +200,11 @@ pub struct Summary {
     pub notes: Vec<String>,
     /// Steps with any fault flag.
     pub fault_steps: usize,
-    /// Steps saturated.
+    /// Steps the controller's distribution could not meet within its limits (it scaled
+    /// the demand).
     pub saturated_steps: usize,
+    /// The actuators as the plant saw them: clipping, the wheel, the start.
+    pub actuators: ActuatorSummary,
     /// Enable time (s).
     pub enabled_at: Option<f64>,
     /// Funnel convergence time used for the windows (s).
@@ -400,6 +420,7 @@ mod tests {
             saturation: 1.0,
             mode: u8::from(enabled),
             contact,
+            clipped: 0,
         }
     }
 

@@ -151,6 +151,8 @@ pub struct Summarizer<'a> {
     steps: usize,
     fault_steps: usize,
     saturated_steps: usize,
+    actuators: super::ActuatorSummary,
+    refused: Option<TraceRow>,
     last: Option<TraceRow>,
 }
 
@@ -179,6 +181,8 @@ impl<'a> Summarizer<'a> {
             steps: 0,
             fault_steps: 0,
             saturated_steps: 0,
+            actuators: super::ActuatorSummary::default(),
+            refused: None,
             last: None,
         }
     }
@@ -192,6 +196,15 @@ impl<'a> Summarizer<'a> {
         }
         let d = deviation(r);
         let converged_from = self.enabled_at.map(|t| t + self.settle);
+        if s.controller.actuators.shaped_start && r.stage == 1 && r.enabled() {
+            // The shaped start (controller guidance): the claims' stage-1 window begins
+            // where the reference has joined the plan (f32 telemetry: within 1e-5).
+            let off = (0..4).any(|i| (r.xc[i] - r.xd[i]).abs() > 1e-5);
+            if off {
+                self.converged[0] = Window::default();
+                self.actuators.transition_until = Some(r.t);
+            }
+        }
         for (i, &(a, b)) in STAGES.iter().enumerate() {
             if converged_from.is_some_and(|c| r.t >= a.max(c)) && r.t < b {
                 self.converged[i].add(&d);
@@ -238,6 +251,19 @@ impl<'a> Summarizer<'a> {
         self.steps += 1;
         self.fault_steps += usize::from(r.faults != 0);
         self.saturated_steps += usize::from(r.saturation < 1.0);
+        let act = &mut self.actuators;
+        act.plant_saturated_steps += usize::from(r.clipped != 0);
+        for (bit, n) in act.plant_saturated_by.iter_mut().enumerate() {
+            *n += usize::from(r.clipped & (1 << bit) != 0);
+        }
+        if r.faults & controller::Faults::ACTUATOR_MISMATCH.0 != 0 {
+            act.mismatch_steps += 1;
+            act.mismatch_from.get_or_insert(r.t);
+        }
+        if r.faults & controller::Faults::START_REFUSED.0 != 0 {
+            act.start_refused_at.get_or_insert(r.t);
+            self.refused.get_or_insert(*r);
+        }
         self.last = Some(*r);
     }
 
@@ -441,6 +467,48 @@ impl<'a> Summarizer<'a> {
                 contact.peak_bottom_force
             ));
         }
+        let act = &self.actuators;
+        if act.plant_saturated_steps > 0 {
+            let names = [
+                "tau0",
+                "tau1",
+                "tau2",
+                "tau3",
+                "tau4",
+                "tau5",
+                "tau6",
+                "wheel full",
+            ];
+            let by: Vec<String> = act
+                .plant_saturated_by
+                .iter()
+                .zip(names)
+                .filter(|(n, _)| **n > 0)
+                .map(|(n, name)| format!("{name} {n}"))
+                .collect();
+            notes.push(format!(
+                "plant actuator saturation: {} steps clipped ({})",
+                act.plant_saturated_steps,
+                by.join(", ")
+            ));
+        }
+        if let Some(t) = act.mismatch_from {
+            notes.push(format!(
+                "ACTUATOR_MISMATCH from t = {t:.3} s ({} steps): an actuator did not follow its command; the start was shaped again, slower",
+                act.mismatch_steps
+            ));
+        }
+        if let Some(t) = act.start_refused_at {
+            notes.push(format!(
+                "START_REFUSED at t = {t:.3} s: {}",
+                start_bound(scenario, self.refused.as_ref())
+            ));
+        }
+        if let Some(t) = act.transition_until {
+            notes.push(format!(
+                "shaped start: the reference joined the plan at t = {t:.3} s; the stage-1 accuracy window starts there"
+            ));
+        }
         let sim_time = last.map_or(0.0, |r| r.t);
         Summary {
             scenario: scenario.name.clone(),
@@ -464,6 +532,7 @@ impl<'a> Summarizer<'a> {
             notes,
             fault_steps: self.fault_steps,
             saturated_steps: self.saturated_steps,
+            actuators: self.actuators.clone(),
             enabled_at: self.enabled_at,
             converged_from: self.enabled_at.map(|t| t + self.settle),
             wall_time,
@@ -483,5 +552,34 @@ impl<'a> Summarizer<'a> {
                 cause: None,
             },
         }
+    }
+}
+
+/// The physical bound behind a refused start: the chain's angular momentum about its
+/// centre of mass at the refusal (from the true state and the plant's parameters, the
+/// controller's own model equations), the wheel's capacity and the time the carrier's
+/// torque needs to absorb it.
+fn start_bound(scenario: &crate::scenario::Scenario, first: Option<&TraceRow>) -> String {
+    let a = &scenario.controller.actuators;
+    let limit0 = scenario.controller.torque_limit[0];
+    let Some(r) = first else {
+        return "no state recorded".into();
+    };
+    let p = &scenario.plant.params;
+    let (q, qd) = (
+        controller::model::RobotVector::from(r.q),
+        controller::model::RobotVector::from(r.qd),
+    );
+    let h = controller::model::reduced_model(p, &q, &qd)
+        .map(|m| controller::guidance::momentum_about_com(&m, &qd));
+    match h {
+        Ok(h) => format!(
+            "momentum to absorb {:.2} N m s against a wheel of {:.2} N m s; at {:.2} N m the carrier needs {:.1} s to absorb it",
+            h.abs(),
+            a.wheel_momentum,
+            limit0,
+            h.abs() / limit0
+        ),
+        Err(e) => format!("momentum not evaluated ({e:?})"),
     }
 }

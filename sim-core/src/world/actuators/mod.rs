@@ -7,12 +7,16 @@
 //! then the change limited to `rate_limit h` and the value to `+-torque_limit`; the
 //! updated value acts over the interval. Bandwidth 0: no lag.
 //!
-//! **Carrier attitude actuator**: a reaction-wheel assembly about the carrier's axis. It
-//! has the motor's lag and limits and, in addition, finite momentum storage: the wheel
-//! absorbs `-integral tau0 dt`, and when its momentum reaches `momentum_limit` it cannot
-//! deliver torque that would push it further (wheel saturation; desaturation by thrusters
-//! is not modelled). Its torque acts on the carrier body only (the plant's `tau0`); the
+//! **Carrier attitude actuator** (`wheel.rs`, `thrusters.rs`): a reaction wheel, thrusters,
+//! or both. The wheel has the motor's lag and limits, finite momentum storage, bearing
+//! friction and a torque that falls with speed; the thrusters are external, pulse-width
+//! modulated at the control rate with a minimum impulse bit, and serve the attitude alone
+//! or unload the wheel. Their torque acts on the carrier body (the plant's `tau0`); the
 //! wheel's own spin momentum is not part of the plant's invariants.
+//!
+//! **Saturation** is reported: each delivery records which actuators the world clipped
+//! (torque limit, the wheel full or its speed-limited torque), bit `i` for actuator `i`
+//! and [`WHEEL_FULL`] for the wheel's momentum.
 //!
 //! **Joint friction** (in the plant's dynamics, at every evaluation):
 //! `tau_f = -viscous q' - coulomb tanh(q' / coulomb_velocity)` on the joint's relative
@@ -22,6 +26,15 @@
 use crate::error::WorldError;
 
 use serde::{Deserialize, Serialize};
+
+mod thrusters;
+mod wheel;
+
+pub use thrusters::{ThrusterRole, Thrusters};
+pub use wheel::Wheel;
+
+/// Clip bit of the wheel's momentum (full, or its speed-limited torque).
+pub const WHEEL_FULL: u8 = 1 << 7;
 
 /// One motor's lag and limits.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -41,25 +54,6 @@ impl Default for Motor {
             bandwidth: 0.0,
             torque_limit: f64::INFINITY,
             rate_limit: f64::INFINITY,
-        }
-    }
-}
-
-/// The carrier's reaction-wheel assembly.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Wheel {
-    /// Lag and limits of the wheel torque.
-    pub motor: Motor,
-    /// Momentum the wheel can store (N m s); `inf`: none.
-    pub momentum_limit: f64,
-}
-
-impl Default for Wheel {
-    fn default() -> Self {
-        Self {
-            motor: Motor::default(),
-            momentum_limit: f64::INFINITY,
         }
     }
 }
@@ -112,8 +106,10 @@ impl JointFriction {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActuatorConfig {
-    /// The carrier's attitude actuator (`tau0`).
+    /// The carrier's reaction wheel (`tau0`, unless the thrusters serve the attitude).
     pub carrier: Wheel,
+    /// The carrier's thrusters (none by default).
+    pub thrusters: Thrusters,
     /// Joint motors `tau1..tau6`.
     pub joints: [Motor; 6],
     /// Joint friction.
@@ -130,10 +126,8 @@ impl ActuatorConfig {
             limit(&format!("{name}.rate_limit"), m.rate_limit)
         };
         motor("actuators.carrier.motor".into(), &self.carrier.motor)?;
-        limit(
-            "actuators.carrier.momentum_limit",
-            self.carrier.momentum_limit,
-        )?;
+        self.carrier.validate()?;
+        self.thrusters.validate()?;
         for (j, m) in self.joints.iter().enumerate() {
             motor(format!("actuators.joints[{j}]"), m)?;
         }
@@ -158,8 +152,8 @@ impl ActuatorConfig {
     }
 }
 
-/// One motor's state.
-fn motor_step(m: &Motor, tau: f64, u: f64, h: f64) -> f64 {
+/// One motor's state, and whether its torque limit clipped it.
+fn motor_step_clipped(m: &Motor, tau: f64, u: f64, h: f64) -> (f64, bool) {
     let mut next = if m.bandwidth > 0.0 {
         tau + (1.0 - (-std::f64::consts::TAU * m.bandwidth * h).exp()) * (u - tau)
     } else {
@@ -169,10 +163,13 @@ fn motor_step(m: &Motor, tau: f64, u: f64, h: f64) -> f64 {
         let d = m.rate_limit * h;
         next = next.clamp(tau - d, tau + d);
     }
+    let mut clipped = false;
     if m.torque_limit.is_finite() {
-        next = next.clamp(-m.torque_limit, m.torque_limit);
+        let limited = next.clamp(-m.torque_limit, m.torque_limit);
+        clipped = limited != next;
+        next = limited;
     }
-    next
+    (next, clipped)
 }
 
 /// The actuators' state over a run.
@@ -180,7 +177,9 @@ fn motor_step(m: &Motor, tau: f64, u: f64, h: f64) -> f64 {
 pub struct Actuators {
     cfg: ActuatorConfig,
     tau: [f64; 7],
-    wheel_momentum: f64,
+    wheel: wheel::WheelState,
+    thrusters: thrusters::ThrusterState,
+    clipped: u8,
 }
 
 impl Actuators {
@@ -189,37 +188,56 @@ impl Actuators {
         Self {
             cfg,
             tau: [0.0; 7],
-            wheel_momentum: 0.0,
+            wheel: wheel::WheelState::default(),
+            thrusters: thrusters::ThrusterState::default(),
+            clipped: 0,
         }
     }
 
     /// The torques delivered over an interval `h` during which `command` is held.
     pub fn deliver(&mut self, command: &[f64; 7], h: f64) -> [f64; 7] {
-        let w = &self.cfg.carrier;
-        let mut t0 = motor_step(&w.motor, self.tau[0], command[0], h);
-        if w.momentum_limit.is_finite() {
-            // The wheel stores -tau0; refuse what would take it past its limit.
-            let after = self.wheel_momentum - t0 * h;
-            if after.abs() > w.momentum_limit {
-                let room = (w.momentum_limit - self.wheel_momentum.abs()).max(0.0);
-                t0 = if after.abs() > self.wheel_momentum.abs() {
-                    t0.signum() * (room / h).min(t0.abs())
-                } else {
-                    t0
-                };
-            }
-            self.wheel_momentum -= t0 * h;
-        }
+        let th = &self.cfg.thrusters;
+        let (t0, mut clipped) = if th.torque > 0.0 && th.role == ThrusterRole::Attitude {
+            // The thrusters alone: the wheel idles.
+            let (t, c) = self.thrusters.fire(th, command[0], h);
+            (t, u8::from(c))
+        } else if th.torque > 0.0 {
+            // The wheel serves tau0, the thrusters take its momentum away: the wheel is
+            // asked for what they do not give, and the body sees the sum.
+            let unload = self
+                .thrusters
+                .unload(th, &self.cfg.carrier, self.wheel.momentum, h);
+            let (t, c) = self
+                .wheel
+                .deliver(&self.cfg.carrier, command[0] - unload, h);
+            (t + unload, c)
+        } else {
+            self.wheel.deliver(&self.cfg.carrier, command[0], h)
+        };
         self.tau[0] = t0;
         for j in 0..6 {
-            self.tau[1 + j] = motor_step(&self.cfg.joints[j], self.tau[1 + j], command[1 + j], h);
+            let (t, c) =
+                motor_step_clipped(&self.cfg.joints[j], self.tau[1 + j], command[1 + j], h);
+            self.tau[1 + j] = t;
+            clipped |= u8::from(c) << (1 + j);
         }
+        self.clipped = clipped;
         self.tau
     }
 
     /// Momentum stored in the carrier's wheel (N m s).
     pub fn wheel_momentum(&self) -> f64 {
-        self.wheel_momentum
+        self.wheel.momentum
+    }
+
+    /// Angular impulse the thrusters have fired (N m s).
+    pub fn thruster_impulse(&self) -> f64 {
+        self.thrusters.impulse
+    }
+
+    /// What the last delivery clipped: bit `i` actuator `i`, [`WHEEL_FULL`] the wheel.
+    pub fn clipped(&self) -> u8 {
+        self.clipped
     }
 }
 
