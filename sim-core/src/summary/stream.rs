@@ -196,7 +196,8 @@ impl<'a> Summarizer<'a> {
         }
         let d = deviation(r);
         let converged_from = self.enabled_at.map(|t| t + self.settle);
-        if s.controller.actuators.shaped_start && r.stage == 1 && r.enabled() {
+        let a = &s.controller.actuators;
+        if (a.shaped_start || a.mismatch_ratio.is_finite()) && r.stage == 1 && r.enabled() {
             // The shaped start (controller guidance): the claims' stage-1 window begins
             // where the reference has joined the plan (f32 telemetry: within 1e-5).
             let off = (0..4).any(|i| (r.xc[i] - r.xd[i]).abs() > 1e-5);
@@ -309,9 +310,15 @@ impl<'a> Summarizer<'a> {
                     }
                     w.accuracy(from, b)
                 };
+                // Stage 1's window starts where a shaped start joined the plan.
+                let joined = match (i, self.actuators.transition_until) {
+                    (0, Some(t)) => t + self.scenario.controller.dt,
+                    _ => a,
+                };
                 StageSummary {
                     stage: i as u8 + 1,
-                    converged: converged_from.and_then(|c| self.converged[i].accuracy(a.max(c), b)),
+                    converged: converged_from
+                        .and_then(|c| self.converged[i].accuracy(a.max(c).max(joined), b)),
                     steady,
                 }
             })
@@ -572,14 +579,39 @@ fn start_bound(scenario: &crate::scenario::Scenario, first: Option<&TraceRow>) -
     );
     let h = controller::model::reduced_model(p, &q, &qd)
         .map(|m| controller::guidance::momentum_about_com(&m, &qd));
-    match h {
-        Ok(h) => format!(
-            "momentum to absorb {:.2} N m s against a wheel of {:.2} N m s; at {:.2} N m the carrier needs {:.1} s to absorb it",
+    let c = &scenario.controller;
+    let needed = controller::model::reduced_model(p, &q, &qd).and_then(|m| {
+        let task = controller::model::task_model(p, &q, &qd, &m)?;
+        let plan = controller::mission::reference(&c.mission, r.t);
+        let x: [f64; 4] = task.x.into();
+        let x_d: [f64; 4] = task.xd.into();
+        let e0: [f64; 4] = std::array::from_fn(|i| x[i] - plan.x[i]);
+        let e0_d: [f64; 4] = std::array::from_fn(|i| x_d[i] - plan.xd[i]);
+        let hm = controller::guidance::momentum_about_com(&m, &qd);
+        Ok(controller::guidance::transition_time(
+            &m,
+            &task,
+            &e0,
+            &e0_d,
+            if a.dumping { 0.0 } else { hm },
+            &c.torque_limit,
+            a.start_authority,
+            a.start_time,
+        ))
+    });
+    let available = controller::mission::STAGE_2_START - r.t;
+    match (h, needed) {
+        (Ok(h), Ok(t)) => format!(
+            "momentum to absorb {:.2} N m s (wheel {:.2} N m s{}); at {:.2} N m ({:.0} % of it for the start) the transition to the plan needs {} s, {:.2} s are left before stage 2 (absorbing the momentum alone: {:.2} s at the full torque)",
             h.abs(),
             a.wheel_momentum,
+            if a.dumping { ", unloaded by thrusters" } else { "" },
             limit0,
+            a.start_authority * 100.0,
+            t.map_or("no finite".into(), |t| format!("{t:.2}")),
+            available,
             h.abs() / limit0
         ),
-        Err(e) => format!("momentum not evaluated ({e:?})"),
+        (Err(e), _) | (_, Err(e)) => format!("momentum not evaluated ({e:?})"),
     }
 }

@@ -1,0 +1,134 @@
+//! Issue 19's acceptance within the actuators, on the plant's true state, PPC with PD
+//! beside it. Each mission is flown from its shipped scenario file under
+//! `sim-host/scenarios/flight/`, once per law, and every assertion on it shares that run.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use controller::{Controller, Faults, LawKind, Sensors};
+use sim_core::closed_loop::{fly, RunRecord};
+use sim_core::endpoint::{Endpoint, InProcess, Reply};
+use sim_core::error::LinkError;
+use sim_core::scenario::Scenario;
+use sim_core::summary::{summarize, Summary};
+
+fn load(name: &str) -> Scenario {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim-host/scenarios/flight");
+    Scenario::load(&dir.join(format!("{name}.toml"))).unwrap()
+}
+
+/// The in-process controller, recording the largest command per actuator.
+struct Recording {
+    inner: InProcess,
+    peak: [f64; 7],
+}
+
+impl Endpoint for Recording {
+    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError> {
+        let reply = self.inner.exchange(k, sensors)?;
+        for (p, t) in self.peak.iter_mut().zip(&reply.output.torques) {
+            *p = p.max(t.abs());
+        }
+        Ok(reply)
+    }
+}
+
+/// Flies the scenario to its end (a plant failure or an early stop fails the test).
+fn run(name: &str, law: LawKind) -> (Scenario, RunRecord, Summary, [f64; 7]) {
+    let mut scenario = load(name);
+    scenario.controller.law = law;
+    let mut ep = Recording {
+        inner: InProcess(Controller::new(scenario.controller).unwrap()),
+        peak: [0.0; 7],
+    };
+    let record = fly(&scenario, &mut ep, |_, _| {})
+        .unwrap_or_else(|e| panic!("{name} {law:?}: the flight did not complete: {e}"));
+    let summary = summarize(&scenario, "test", &record);
+    (scenario, record, summary, ep.peak)
+}
+
+fn claim<'a>(s: &'a Summary, prefix: &str) -> &'a sim_core::summary::Claim {
+    s.claims
+        .iter()
+        .find(|c| c.claim.starts_with(prefix))
+        .unwrap()
+}
+
+fn within_configured(sc: &Scenario, peak: &[f64; 7]) {
+    for (i, (p, l)) in peak.iter().zip(&sc.controller.torque_limit).enumerate() {
+        assert!(p <= l, "{}: tau{i} commanded {p} beyond its limit {l}", sc.name);
+    }
+}
+
+#[test]
+fn carrier_10_joints_50_known_and_enforced_ppc_meets_every_claim() {
+    let (sc, _, s, peak) = run("limited-10-50", LawKind::Ppc);
+    for c in &s.claims {
+        assert_eq!(c.pass, Some(true), "{}: {} = {}", sc.name, c.claim, c.achieved);
+    }
+    within_configured(&sc, &peak);
+    // Commanded within the limits the plant enforces: the plant never clipped.
+    assert_eq!(s.actuators.plant_saturated_steps, 0);
+    // The start was shaped: no step at enable, and the stage-1 window starts after it.
+    let joined = s.actuators.transition_until.unwrap();
+    assert!(joined > 1.6 && joined < 5.0, "joined the plan at {joined}");
+    let first = s.stages[0].converged.as_ref().unwrap();
+    assert!(first.from > joined);
+    assert_eq!(s.funnel_violations, 0);
+}
+
+#[test]
+fn carrier_10_joints_50_pd_flies_within_the_limits() {
+    let (sc, _, s, peak) = run("limited-10-50", LawKind::Pd);
+    within_configured(&sc, &peak);
+    assert_eq!(s.actuators.plant_saturated_steps, 0);
+    // The PD baseline: attitude, force and insertion as unlimited (its position error of
+    // 4.5 mm is the paper's baseline's, limits or not).
+    for prefix in ["attitude accuracy", "force", "plug inserted", "errors"] {
+        assert_eq!(claim(&s, prefix).pass, Some(true), "{prefix}");
+    }
+}
+
+#[test]
+fn carrier_2_with_a_10_nms_wheel_refuses_the_start_with_the_bound_stated() {
+    for law in [LawKind::Ppc, LawKind::Pd] {
+        let (sc, rec, s, peak) = run("wheel-2nm-10nms", law);
+        // Completed (no plant failure), the start refused at the motor start.
+        assert_eq!(s.actuators.start_refused_at, Some(sc.controller.motor_start));
+        let note = s
+            .notes
+            .iter()
+            .find(|n| n.starts_with("START_REFUSED"))
+            .expect("the refusal is reported");
+        assert!(
+            note.contains("momentum to absorb") && note.contains("needs"),
+            "{note}"
+        );
+        // Motors off: nothing commanded, nothing evaluated as a pass.
+        assert_eq!(peak, [0.0; 7]);
+        assert!(rec.rows.iter().all(|r| r.mode == 0));
+        assert!(s.claims.iter().all(|c| c.pass != Some(true)));
+        assert!(rec.rows.iter().any(|r| r.faults & Faults::START_REFUSED.0 != 0));
+    }
+}
+
+#[test]
+fn carrier_20_in_the_plant_alone_is_flagged_and_the_flight_goes_on() {
+    let (sc, _, s, peak) = run("plant-only-20nm", LawKind::Ppc);
+    within_configured(&sc, &peak);
+    assert!(s.actuators.mismatch_steps > 0, "the mismatch is flagged");
+    assert!(s.actuators.plant_saturated_by[0] > 0);
+    // Shaped again, slower: PPC still meets every claim.
+    for c in &s.claims {
+        assert_eq!(c.pass, Some(true), "{}: {} = {}", sc.name, c.claim, c.achieved);
+    }
+    let (sc, _, s, peak) = run("plant-only-20nm", LawKind::Pd);
+    within_configured(&sc, &peak);
+    assert!(s.actuators.mismatch_steps > 0);
+}
+
+#[test]
+fn carrier_20_in_the_plant_under_the_papers_controller_no_longer_diverges() {
+    let (sc, _, s, peak) = run("plant-only-20nm-paper", LawKind::Ppc);
+    assert!(s.actuators.mismatch_steps > 0, "{}", sc.name);
+    // Issue 19 measured commands of 2.7e7 N m and a singular plant at 4.2 s: bounded here.
+    assert!(peak.iter().all(|t| *t < 1e4), "commanded {peak:?}");
+}
