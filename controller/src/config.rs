@@ -283,13 +283,13 @@ pub struct ActuatorModel<T> {
     pub start_authority: T,
     /// Shortest start transition (s).
     pub start_time: T,
-    /// Mismatch detection: an actuator that does not follow is flagged when the filtered
-    /// acceleration residual exceeds this fraction of the commanded acceleration (plus
+    /// Mismatch detection: an actuator that does not follow is flagged when the observer's
+    /// residual force exceeds this fraction of the commanded task force (plus
     /// `mismatch_floor`); `+inf`: off.
     pub mismatch_ratio: T,
-    /// Floor of the mismatch test (task acceleration, SI).
+    /// Floor of the mismatch test (task force: N, N m).
     pub mismatch_floor: T,
-    /// Bandwidth of the residual's low-pass (Hz).
+    /// Bandwidth of the residual observer (Hz); `2 pi bandwidth dt < 1`.
     pub mismatch_bandwidth: T,
 }
 
@@ -303,8 +303,8 @@ impl<T: Real> ActuatorModel<T> {
             start_authority: c(0.5),
             start_time: c(1.0),
             mismatch_ratio: c(f64::INFINITY),
-            mismatch_floor: c(0.05),
-            mismatch_bandwidth: c(5.0),
+            mismatch_floor: c(10.0),
+            mismatch_bandwidth: c(1.0),
         }
     }
 

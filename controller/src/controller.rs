@@ -786,11 +786,13 @@ impl<T: Real> Controller<T> {
                             .map(|m| m.solve(&(Vector4::from(tau_pd) - task.bias)).into()),
                     }
                 };
-                let lambda = coefficient(a.mismatch_bandwidth, cfg.dt).unwrap_or(T::one());
+                let gain = (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * cfg.dt)
+                    .min(T::one());
                 let beyond = self.st.residual.update(
                     &x_d,
                     expect,
-                    lambda,
+                    &task.mass,
+                    gain,
                     cfg.dt,
                     a.mismatch_ratio,
                     a.mismatch_floor,
@@ -818,7 +820,10 @@ impl<T: Real> Controller<T> {
             if tr.iter().any(|t| t.clamped) {
                 faults |= Faults::FUNNEL_EDGE;
             }
-            if let Some(phi) = &phi {
+            // Anti-windup: while the demand is scaled down the sliding variable grows from
+            // what the actuators cannot give, not from model error; the network would learn
+            // the saturation (and feed it back as more demand).
+            if let Some(phi) = phi.as_ref().filter(|_| saturation >= T::one()) {
                 rbf::update(&cfg.rbf, &mut self.st.weights, phi, &sv, cfg.dt);
             }
             self.st.admittance = next_admittance;

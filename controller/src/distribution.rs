@@ -51,6 +51,18 @@ fn within<T: Real>(tau: &SVector<T, 7>, lo: &[T; 7], hi: &[T; 7]) -> bool {
     (0..7).fold(true, |ok, i| ok & (tau[i] >= lo[i]) & (tau[i] <= hi[i]))
 }
 
+/// The factor that brings `tau` within its bounds (1 when it is).
+fn fit<T: Real>(tau: &SVector<T, 7>, lo: &[T; 7], hi: &[T; 7]) -> T {
+    let mut scale = T::one();
+    for i in 0..7 {
+        let r = ratio(tau[i], lo[i], hi[i]);
+        if r > T::one() {
+            scale = scale.min(T::one() / r);
+        }
+    }
+    scale
+}
+
 /// How far beyond its bounds `t` is: `t / hi` or `t / lo` (1 at the bound).
 fn ratio<T: Real>(t: T, lo: T, hi: T) -> T {
     if t >= T::zero() {
@@ -79,7 +91,11 @@ pub fn distribute<T: Real>(
         None => b.tr_mul(&chol.solve(tau_c)),
     };
     let mut at_limit = 0u8;
+    let mut scale = T::one();
     if !within(&torques, lo, hi) {
+        // Every pass meets `tauc` exactly; the one that needs the least scaling is kept
+        // (a pass with few free columns can ask far more of them than the one before).
+        let mut best = (fit(&torques, lo, hi), torques, 0u8);
         let mut p = tau_pref.copied().unwrap_or_else(SVector::zeros);
         let mut free = [T::one(); 7];
         // Set when the free columns no longer span the task: stop and scale.
@@ -111,17 +127,15 @@ pub fn distribute<T: Real>(
             if next.iter().all(|t| t.is_finite()) {
                 torques = next;
                 at_limit |= 1 << j;
+                let f = fit(&torques, lo, hi);
+                if f > best.0 {
+                    best = (f, torques, at_limit);
+                }
             } else {
                 stuck = true;
             }
         }
-    }
-    let mut scale = T::one();
-    for i in 0..7 {
-        let r = ratio(torques[i], lo[i], hi[i]);
-        if r > T::one() {
-            scale = scale.min(T::one() / r);
-        }
+        (scale, torques, at_limit) = best;
     }
     torques *= scale;
     // Rounding may leave a scaled torque an ulp beyond: never beyond a configured bound.

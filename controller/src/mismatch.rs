@@ -2,59 +2,79 @@
 //! actuators"): saturation the controller was not told of, detected from the dynamics'
 //! residual.
 //!
-//! After a step whose command the distribution met exactly, the nominal model expects the
-//! task acceleration `a = Xc'' + e''*` (PPC) or `MX^-1 (tauX - CX X')` (PD). The residual
-//! `r = (X'_k - X'_{k-1}) / dt - a_{k-1}` is low-passed together with `a` (first order,
-//! `mismatch_bandwidth`); the actuators are flagged as not following when, in some task
-//! coordinate, `|r_f| > ratio |a_f| + floor`: less than `1 - ratio` of the commanded
-//! acceleration arrived. Model error (10 % of the target's mass) leaves a residual of that
-//! order of `a`; a clipped torque leaves nearly all of it.
+//! A velocity observer on the task coordinates (the form of De Luca's momentum observer,
+//! De Luca & Mattone, ICRA 2005): after a step whose command the distribution met
+//! exactly, the nominal model expects the task acceleration `a = Xc'' + e''*` (PPC) or
+//! `MX^-1 (tauX - CX X')` (PD); the observer integrates it,
+//! `v^_k = v^_{k-1} + dt (a_{k-1} + r_{k-1})`, and its residual `r_k = K (X'_k - v^_k)`,
+//! `K = 2 pi mismatch_bandwidth`, follows the acceleration the model did not expect with
+//! that bandwidth (the measured rate enters undifferentiated: its noise reaches `r` as
+//! `K sigma`, not `sigma / dt`). In force units, `MX r` against the commanded `MX a`
+//! (low-passed at the same bandwidth): the actuators are flagged as not following when in
+//! some task coordinate `|MX r| > ratio |MX a| + floor`: less than `1 - ratio` of the
+//! commanded generalized force arrived. Model error (10 % of the target's mass) leaves a
+//! residual of that order; a clipped torque leaves nearly all of it. A step whose command
+//! was scaled (the controller knew it could not be met) re-synchronizes the observer.
 
 use crate::real::Real;
 
-/// The residual's filter state.
+/// The observer's state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Residual<T> {
-    /// The expected acceleration of the last step and its rate (`None`: no expectation).
-    pub last: Option<([T; 4], [T; 4])>,
-    /// Filtered residual.
+    /// The expected acceleration of the last step (`None`: no expectation).
+    pub last: Option<[T; 4]>,
+    /// Observed rate `v^`.
+    pub v: [T; 4],
+    /// Residual `r` (task acceleration).
     pub r: [T; 4],
-    /// Filtered commanded acceleration.
+    /// Low-passed expected acceleration.
     pub a: [T; 4],
 }
 
 impl<T: Real> Residual<T> {
     /// Nothing expected.
     pub fn new() -> Self {
+        let z = [T::zero(); 4];
         Self {
             last: None,
-            r: [T::zero(); 4],
-            a: [T::zero(); 4],
+            v: z,
+            r: z,
+            a: z,
         }
     }
 
     /// Folds in the step's measured rate `x_d` (against the last expectation, if any) and
-    /// returns whether the residual is beyond its bound; `expect` is this step's expected
-    /// acceleration (`None` when its command was not met exactly).
+    /// returns whether the residual, weighed by `mass` (`MX`), is beyond its bound;
+    /// `expect` is this step's expected acceleration (`None`: its command was not met
+    /// exactly). `gain` is `K dt` (the observer's gain per step, `< 1`).
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         x_d: &[T; 4],
         expect: Option<[T; 4]>,
-        lambda: T,
+        mass: &nalgebra::Matrix4<T>,
+        gain: T,
         dt: T,
         ratio: T,
         floor: T,
     ) -> bool {
         let mut beyond = false;
-        if let Some((a, v)) = self.last {
-            for i in 0..4 {
-                let raw = (x_d[i] - v[i]) / dt - a[i];
-                self.r[i] += lambda * (raw - self.r[i]);
-                self.a[i] += lambda * (a[i] - self.a[i]);
-                beyond |= self.r[i].abs() > ratio * self.a[i].abs() + floor;
+        match self.last {
+            Some(a) => {
+                for i in 0..4 {
+                    self.v[i] += dt * (a[i] + self.r[i]);
+                    self.r[i] = gain / dt * (x_d[i] - self.v[i]);
+                    self.a[i] += gain * (a[i] - self.a[i]);
+                }
+                let fr = mass * nalgebra::Vector4::from(self.r);
+                let fa = mass * nalgebra::Vector4::from(self.a);
+                for i in 0..4 {
+                    beyond |= fr[i].abs() > ratio * fa[i].abs() + floor;
+                }
             }
+            None => self.v = *x_d,
         }
-        self.last = expect.map(|a| (a, *x_d));
+        self.last = expect;
         beyond
     }
 }
@@ -72,14 +92,15 @@ mod tests {
     #[test]
     fn a_followed_command_is_quiet_and_a_clipped_one_is_flagged() {
         let dt = 1e-3;
-        let lambda = 1.0 - (-core::f64::consts::TAU * 5.0 * dt).exp();
+        let gain = core::f64::consts::TAU * 1.0 * dt;
+        let mass = nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1170.0, 60.0, 70.0, 100.0));
         for (delivered, flagged) in [(1.0, false), (0.9, false), (0.2, true)] {
             let mut r = Residual::<f64>::new();
             let mut v = [0.0; 4];
-            let a = [2.0, -1.0, 0.5, 0.0];
+            let a = [0.1, -1.0, 0.5, 0.0];
             let mut any = false;
-            for _ in 0..500 {
-                any |= r.update(&v, Some(a), lambda, dt, 0.5, 0.05);
+            for _ in 0..2000 {
+                any |= r.update(&v, Some(a), &mass, gain, dt, 0.5, 5.0);
                 for i in 0..4 {
                     v[i] += delivered * a[i] * dt;
                 }

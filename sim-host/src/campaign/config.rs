@@ -324,6 +324,20 @@ pub struct CampaignConfig {
     /// Groups of keys dispersed together with correlations (drawn after `dispersion`).
     #[serde(default)]
     pub correlated: Vec<Correlated>,
+    /// Keys that take a dispersed key's value (applied after every draw): one rating seen
+    /// by the plant and known to the controller.
+    #[serde(default)]
+    pub tie: Vec<Tie>,
+}
+
+/// `to` take the value `from` has in each run (`from` dispersed or not).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tie {
+    /// The key whose value is copied (the first element for `[*]`).
+    pub from: String,
+    /// The keys that take it (`[*]` allowed); not dispersed themselves.
+    pub to: Vec<String>,
 }
 
 fn default_laws() -> Vec<String> {
@@ -451,6 +465,12 @@ impl Campaign {
                 get(&mut t, k)?;
             }
         }
+        for tie in &config.tie {
+            get(&mut t, &tie.from)?;
+            for k in &tie.to {
+                get(&mut t, k)?;
+            }
+        }
         // One value dispersed twice, under any spelling (`[3]` and `[03]`, `[*]` and `[3]`):
         // the later draw would overwrite the earlier one, and runs.csv record a value that
         // never flew.
@@ -463,6 +483,12 @@ impl Campaign {
                     .correlated
                     .iter()
                     .flat_map(|g| g.keys.iter().map(String::as_str)),
+            )
+            .chain(
+                config
+                    .tie
+                    .iter()
+                    .flat_map(|t| t.to.iter().map(String::as_str)),
             )
             .collect();
         let parsed = all
@@ -525,6 +551,12 @@ impl Campaign {
             for (k, v) in g.keys.iter().zip(g.draw(&mut rng, &base)?) {
                 set(&mut t, k, v)?;
                 values.push(get(&mut t, k)?);
+            }
+        }
+        for tie in &self.config.tie {
+            let v = get(&mut t, &tie.from)?;
+            for k in &tie.to {
+                set(&mut t, k, v)?;
             }
         }
         let mut s: Scenario = t
