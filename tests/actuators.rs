@@ -54,7 +54,11 @@ fn claim<'a>(s: &'a Summary, prefix: &str) -> &'a sim_core::summary::Claim {
 
 fn within_configured(sc: &Scenario, peak: &[f64; 7]) {
     for (i, (p, l)) in peak.iter().zip(&sc.controller.torque_limit).enumerate() {
-        assert!(p <= l, "{}: tau{i} commanded {p} beyond its limit {l}", sc.name);
+        assert!(
+            p <= l,
+            "{}: tau{i} commanded {p} beyond its limit {l}",
+            sc.name
+        );
     }
 }
 
@@ -62,7 +66,14 @@ fn within_configured(sc: &Scenario, peak: &[f64; 7]) {
 fn carrier_10_joints_50_known_and_enforced_ppc_meets_every_claim() {
     let (sc, _, s, peak) = run("limited-10-50", LawKind::Ppc);
     for c in &s.claims {
-        assert_eq!(c.pass, Some(true), "{}: {} = {}", sc.name, c.claim, c.achieved);
+        assert_eq!(
+            c.pass,
+            Some(true),
+            "{}: {} = {}",
+            sc.name,
+            c.claim,
+            c.achieved
+        );
     }
     within_configured(&sc, &peak);
     // Commanded within the limits the plant enforces: the plant never clipped.
@@ -88,25 +99,66 @@ fn carrier_10_joints_50_pd_flies_within_the_limits() {
 }
 
 #[test]
-fn carrier_2_with_a_10_nms_wheel_refuses_the_start_with_the_bound_stated() {
+fn carrier_2_with_a_10_nms_wheel_completes_on_a_re_timed_start() {
+    let (sc, rec, s, peak) = run("wheel-2nm-10nms", LawKind::Ppc);
+    within_configured(&sc, &peak);
+    assert_eq!(s.actuators.plant_saturated_steps, 0);
+    // The transition the 2 N m allow runs into stage 2: the claims are evaluated from
+    // where the reference joined the plan, and every one holds there.
+    let joined = s.actuators.transition_until.unwrap();
+    assert!(joined > 5.0 && joined < 15.0, "joined at {joined}");
+    assert!(s.stages[0].converged.is_none());
+    assert!(s.stages[1].converged.as_ref().unwrap().from > joined);
+    for c in &s.claims {
+        assert_eq!(
+            c.pass,
+            Some(true),
+            "{}: {} = {}",
+            sc.name,
+            c.claim,
+            c.achieved
+        );
+    }
+    assert!(rec
+        .rows
+        .iter()
+        .all(|r| r.faults & Faults::START_REFUSED.0 == 0));
+    let (sc, _, s, peak) = run("wheel-2nm-10nms", LawKind::Pd);
+    within_configured(&sc, &peak);
+    assert!(s.actuators.transition_until.is_some());
+}
+
+#[test]
+fn a_wheel_too_small_for_the_chains_momentum_refuses_the_start_with_the_bound_stated() {
     for law in [LawKind::Ppc, LawKind::Pd] {
-        let (sc, rec, s, peak) = run("wheel-2nm-10nms", law);
-        // Completed (no plant failure), the start refused at the motor start.
-        assert_eq!(s.actuators.start_refused_at, Some(sc.controller.motor_start));
+        let mut sc = load("wheel-2nm-10nms");
+        sc.controller.law = law;
+        // The chain arrives with about 2 N m s about its centre of mass.
+        sc.controller.actuators.wheel_momentum = 1.0;
+        sc.actuators.carrier.momentum_limit = 1.0;
+        let mut ep = Recording {
+            inner: InProcess(Controller::new(sc.controller).unwrap()),
+            peak: [0.0; 7],
+        };
+        let rec = fly(&sc, &mut ep, |_, _| {}).expect("no plant failure");
+        let s = summarize(&sc, "test", &rec);
+        assert_eq!(
+            s.actuators.start_refused_at,
+            Some(sc.controller.motor_start)
+        );
         let note = s
             .notes
             .iter()
             .find(|n| n.starts_with("START_REFUSED"))
             .expect("the refusal is reported");
         assert!(
-            note.contains("momentum to absorb") && note.contains("needs"),
+            note.contains("momentum to absorb 2.") && note.contains("wheel 1.00 N m s"),
             "{note}"
         );
         // Motors off: nothing commanded, nothing evaluated as a pass.
-        assert_eq!(peak, [0.0; 7]);
+        assert_eq!(ep.peak, [0.0; 7]);
         assert!(rec.rows.iter().all(|r| r.mode == 0));
         assert!(s.claims.iter().all(|c| c.pass != Some(true)));
-        assert!(rec.rows.iter().any(|r| r.faults & Faults::START_REFUSED.0 != 0));
     }
 }
 
@@ -118,7 +170,14 @@ fn carrier_20_in_the_plant_alone_is_flagged_and_the_flight_goes_on() {
     assert!(s.actuators.plant_saturated_by[0] > 0);
     // Shaped again, slower: PPC still meets every claim.
     for c in &s.claims {
-        assert_eq!(c.pass, Some(true), "{}: {} = {}", sc.name, c.claim, c.achieved);
+        assert_eq!(
+            c.pass,
+            Some(true),
+            "{}: {} = {}",
+            sc.name,
+            c.claim,
+            c.achieved
+        );
     }
     let (sc, _, s, peak) = run("plant-only-20nm", LawKind::Pd);
     within_configured(&sc, &peak);

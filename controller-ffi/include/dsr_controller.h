@@ -118,7 +118,7 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 #define DSR_FAULT_ACTUATOR_MISMATCH (1 << 11)
 
 // Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
-// transition within the torque limits before stage 2); the motors stay off.
+// transition within the torque limits before stage 3); the motors stay off.
 #define DSR_FAULT_START_REFUSED (1 << 12)
 
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.

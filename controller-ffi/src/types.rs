@@ -61,7 +61,7 @@ pub const DSR_FAULT_FORCE_UNREACHABLE: u32 = 1 << 10;
 /// told of); the start is shaped again, slower (the step is not refused).
 pub const DSR_FAULT_ACTUATOR_MISMATCH: u32 = 1 << 11;
 /// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
-/// transition within the torque limits before stage 2); the motors stay off.
+/// transition within the torque limits before stage 3); the motors stay off.
 pub const DSR_FAULT_START_REFUSED: u32 = 1 << 12;
 /// Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
 pub const DSR_FAULT_COUNT: u32 = 13;

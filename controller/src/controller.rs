@@ -32,7 +32,7 @@ use crate::guidance::{momentum_about_com, transition_time, Shape};
 use crate::impedance::Admittance;
 use crate::law::{pd_force, ppc_error_acceleration};
 use crate::mismatch::Residual;
-use crate::mission::{reference, replan, Reference, Stage, STAGE_2_START};
+use crate::mission::{reference, replan, Reference, Stage, STAGE_3_START};
 use crate::model::{reduced_model, task_model, ModelError, RobotVector};
 use crate::rbf::{self, Weights, INPUTS, NEURONS};
 use crate::real::{c, Real};
@@ -538,7 +538,7 @@ impl<T: Real> Controller<T> {
 
     /// The start transition at enable (guidance.rs); `None`: the start is refused (the
     /// wheel cannot absorb the chain's momentum, or the transition the limits allow does
-    /// not end before stage 2).
+    /// not end before stage 3).
     #[allow(clippy::too_many_arguments)]
     fn start_shape(
         &self,
@@ -574,7 +574,8 @@ impl<T: Real> Controller<T> {
             a.start_authority,
             a.start_time,
         )?;
-        (t + duration <= c::<T>(STAGE_2_START)).then_some(Shape {
+        // It must end before stage 3 (contact): the stages' windows are the paper's.
+        (t + duration <= c::<T>(STAGE_3_START)).then_some(Shape {
             e0,
             e0_d,
             start: t,
@@ -786,8 +787,8 @@ impl<T: Real> Controller<T> {
                             .map(|m| m.solve(&(Vector4::from(tau_pd) - task.bias)).into()),
                     }
                 };
-                let gain = (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * cfg.dt)
-                    .min(T::one());
+                let gain =
+                    (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * cfg.dt).min(T::one());
                 let beyond = self.st.residual.update(
                     &x_d,
                     expect,

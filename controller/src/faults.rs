@@ -37,7 +37,7 @@ impl Faults {
     /// the robot is, slower (not refusing).
     pub const ACTUATOR_MISMATCH: Faults = Faults(1 << 11);
     /// The start was refused: the momentum to absorb exceeds the wheel's capacity, or the
-    /// transition the torque limits allow does not end before stage 2 (motors stay off).
+    /// transition the torque limits allow does not end before stage 3 (motors stay off).
     pub const START_REFUSED: Faults = Faults(1 << 12);
     /// Number of defined flags.
     pub const COUNT: usize = 13;

@@ -150,7 +150,7 @@ mod tests {
 
     #[test]
     fn the_offset_starts_at_the_error_with_zero_acceleration_and_ends_at_rest() {
-        let sh = Shape {
+        let sh: Shape<f64> = Shape {
             e0: [0.1, -0.2, 0.05, 0.3],
             e0_d: [0.01, 0.02, -0.03, 0.0],
             start: 1.5,
@@ -164,7 +164,7 @@ mod tests {
         }
         let end = sh.offset(3.5 - 1e-9);
         for v in end.iter().flatten() {
-            assert!(v.abs() < 1e-6, "{v}");
+            assert!(f64::abs(*v) < 1e-6, "{v}");
         }
         assert_eq!(sh.offset(3.5), [[0.0; 4]; 3]);
         assert!(!Shape::<f64>::none().active(0.0));

@@ -93,7 +93,8 @@ mod tests {
     fn a_followed_command_is_quiet_and_a_clipped_one_is_flagged() {
         let dt = 1e-3;
         let gain = core::f64::consts::TAU * 1.0 * dt;
-        let mass = nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1170.0, 60.0, 70.0, 100.0));
+        let mass =
+            nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1170.0, 60.0, 70.0, 100.0));
         for (delivered, flagged) in [(1.0, false), (0.9, false), (0.2, true)] {
             let mut r = Residual::<f64>::new();
             let mut v = [0.0; 4];

@@ -17,6 +17,10 @@
 //! - `near-singular`: `th2` or `th5` at 1e-3 .. 2e-9 rad (just above the 1e-9 threshold),
 //!   and at 5e-10 (refused: singular);
 //! - `saturation`: the mission's first window with every torque limited to 0.05 N m;
+//! - `distribution-worst`: the same window under the flight configuration
+//!   (`Config::flight`: the momentum check at enable, the wheel's one-sided bound, the
+//!   mismatch observer; the shaped start off, which these limits would refuse) with the
+//!   limits at 0.05 N m, so that every step runs all three redistribution passes;
 //! - `fault`: NaN / infinite / out-of-range inputs, time going backwards or standing
 //!   still, 50 refusals in a row latching Safe, then valid inputs while Safe.
 #![no_std]
@@ -337,6 +341,26 @@ fn run_law(law: LawKind, name: &'static str, overhead: u32, ok: &mut bool) -> u3
         }
     }
     finish(&saturation, &mut worst, ok);
+
+    // The bounded distribution's worst case: the flight configuration, all three passes.
+    let mut flight = Config::<S>::flight();
+    flight.law = law;
+    flight.torque_limit = [0.05; 7];
+    // At these limits the shaped start would be refused (no transition fits before
+    // stage 2): its cost at enable is one step's, the passes are every step's.
+    flight.actuators.shaped_start = false;
+    let mut dist = Category::new("distribution-worst");
+    if let Ok(mut c) = Controller::new(flight) {
+        for (j, t) in window(0) {
+            if let Some(s) = recorded(j, t) {
+                let m = measured_step(&mut c, &s, overhead);
+                if m.out.status.mode == Mode::Active {
+                    dist.push(&m);
+                }
+            }
+        }
+    }
+    finish(&dist, &mut worst, ok);
 
     // Faults: refused inputs of every kind, then refusals up to the Safe latch, then valid
     // inputs while latched Safe.

@@ -197,17 +197,22 @@ impl<'a> Summarizer<'a> {
         let d = deviation(r);
         let converged_from = self.enabled_at.map(|t| t + self.settle);
         let a = &s.controller.actuators;
-        if (a.shaped_start || a.mismatch_ratio.is_finite()) && r.stage == 1 && r.enabled() {
-            // The shaped start (controller guidance): the claims' stage-1 window begins
+        let mut off = false;
+        if (a.shaped_start || a.mismatch_ratio.is_finite())
+            && (r.stage == 1 || r.stage == 2)
+            && r.enabled()
+        {
+            // The shaped start (controller guidance, stages 1-2, before any contact: there
+            // the compliant reference is the plan): the claims' window of the stage begins
             // where the reference has joined the plan (f32 telemetry: within 1e-5).
-            let off = (0..4).any(|i| (r.xc[i] - r.xd[i]).abs() > 1e-5);
+            off = (0..4).any(|i| (r.xc[i] - r.xd[i]).abs() > 1e-5);
             if off {
-                self.converged[0] = Window::default();
+                self.converged[usize::from(r.stage - 1)] = Window::default();
                 self.actuators.transition_until = Some(r.t);
             }
         }
         for (i, &(a, b)) in STAGES.iter().enumerate() {
-            if converged_from.is_some_and(|c| r.t >= a.max(c)) && r.t < b {
+            if !off && converged_from.is_some_and(|c| r.t >= a.max(c)) && r.t < b {
                 self.converged[i].add(&d);
             }
             if r.t >= (b - 1.0).max(a) && r.t < b {
@@ -310,9 +315,9 @@ impl<'a> Summarizer<'a> {
                     }
                     w.accuracy(from, b)
                 };
-                // Stage 1's window starts where a shaped start joined the plan.
-                let joined = match (i, self.actuators.transition_until) {
-                    (0, Some(t)) => t + self.scenario.controller.dt,
+                // The window starts where a shaped start joined the plan.
+                let joined = match self.actuators.transition_until {
+                    Some(t) if t >= a && t < b => t + self.scenario.controller.dt,
                     _ => a,
                 };
                 StageSummary {
@@ -513,7 +518,7 @@ impl<'a> Summarizer<'a> {
         }
         if let Some(t) = act.transition_until {
             notes.push(format!(
-                "shaped start: the reference joined the plan at t = {t:.3} s; the stage-1 accuracy window starts there"
+                "shaped start: the reference joined the plan at t = {t:.3} s; the accuracy window of that stage starts there"
             ));
         }
         let sim_time = last.map_or(0.0, |r| r.t);
@@ -599,10 +604,10 @@ fn start_bound(scenario: &crate::scenario::Scenario, first: Option<&TraceRow>) -
             a.start_time,
         ))
     });
-    let available = controller::mission::STAGE_2_START - r.t;
+    let available = controller::mission::STAGE_3_START - r.t;
     match (h, needed) {
         (Ok(h), Ok(t)) => format!(
-            "momentum to absorb {:.2} N m s (wheel {:.2} N m s{}); at {:.2} N m ({:.0} % of it for the start) the transition to the plan needs {} s, {:.2} s are left before stage 2 (absorbing the momentum alone: {:.2} s at the full torque)",
+            "momentum to absorb {:.2} N m s (wheel {:.2} N m s{}); at {:.2} N m ({:.0} % of it for the start) the transition to the plan needs {} s, {:.2} s are left before stage 3 (absorbing the momentum alone: {:.2} s at the full torque)",
             h.abs(),
             a.wheel_momentum,
             if a.dumping { ", unloaded by thrusters" } else { "" },

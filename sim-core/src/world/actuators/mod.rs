@@ -294,6 +294,101 @@ mod tests {
     }
 
     #[test]
+    fn the_spin_up_torque_falls_with_speed_and_the_wheel_stops_at_capacity() {
+        let mut cfg = ActuatorConfig::default();
+        cfg.carrier.momentum_limit = 1.0;
+        cfg.carrier.torque_knee = 0.5;
+        cfg.carrier.motor.torque_limit = 2.0;
+        let mut a = Actuators::new(cfg);
+        let h = 1e-3;
+        let mut seen_half = false;
+        for _ in 0..5000 {
+            let t = a.deliver(&[2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], h)[0];
+            let frac = -a.wheel_momentum() / 1.0;
+            // Above the knee the torque is at most 2 (1 - frac) / 0.5 (of the state before).
+            assert!(t <= 2.0 + 1e-12);
+            if frac > 0.75 {
+                seen_half = true;
+                assert!(t < 1.0 + 1e-3, "{t} at {frac}");
+                assert_ne!(a.clipped() & WHEEL_FULL, 0);
+            }
+        }
+        assert!(seen_half);
+        assert!(a.wheel_momentum() >= -1.0 - 1e-12);
+        // Slowing it is not limited by speed.
+        assert_eq!(a.deliver(&[-2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], h)[0], -2.0);
+    }
+
+    #[test]
+    fn bearing_friction_hands_the_wheel_momentum_to_the_body() {
+        let mut cfg = ActuatorConfig::default();
+        cfg.carrier.viscous = 0.01;
+        cfg.carrier.inertia = 0.1;
+        let mut a = Actuators::new(cfg);
+        a.deliver(&[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1.0);
+        let h0 = a.wheel_momentum();
+        assert!((h0 - 1.0).abs() < 1e-12);
+        // Coasting (no command): tau0 = viscous w, the momentum decays at viscous / inertia.
+        let mut body = 0.0;
+        for _ in 0..10_000 {
+            body += a.deliver(&[0.0; 7], 1e-3)[0] * 1e-3;
+        }
+        let expect = h0 * (-0.1f64 * 10.0).exp();
+        assert!(
+            (a.wheel_momentum() - expect).abs() < 1e-3,
+            "{}",
+            a.wheel_momentum()
+        );
+        assert!(
+            (body + a.wheel_momentum() - h0).abs() < 1e-12,
+            "momentum conserved"
+        );
+    }
+
+    #[test]
+    fn thrusters_pulse_with_a_minimum_impulse_bit_and_unload_the_wheel() {
+        let cfg = ActuatorConfig {
+            thrusters: Thrusters {
+                torque: 10.0,
+                min_impulse: 2e-3,
+                role: ThrusterRole::Attitude,
+                ..Thrusters::default()
+            },
+            ..ActuatorConfig::default()
+        };
+        let mut a = Actuators::new(cfg);
+        let h = 1e-3;
+        let t = |a: &mut Actuators, u: f64| a.deliver(&[u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], h)[0];
+        assert_eq!(t(&mut a, 0.5), 0.0); // 0.5 mN m s: below half a bit
+        assert!((t(&mut a, 1.5) - 2.0).abs() < 1e-12); // rounded up to the bit
+        assert!((t(&mut a, -5.0) + 5.0).abs() < 1e-12);
+        assert!((t(&mut a, 50.0) - 10.0).abs() < 1e-12);
+        assert_ne!(a.clipped() & 1, 0);
+        assert_eq!(a.wheel_momentum(), 0.0, "the wheel idles");
+        // Unloading: the body sees the command, the wheel's momentum decays.
+        let cfg = ActuatorConfig {
+            thrusters: Thrusters {
+                torque: 10.0,
+                dump_time: 1.0,
+                ..Thrusters::default()
+            },
+            ..ActuatorConfig::default()
+        };
+        let mut a = Actuators::new(cfg);
+        t(&mut a, -2.0);
+        let h0 = a.wheel_momentum();
+        for _ in 0..3000 {
+            assert!((t(&mut a, 0.0)).abs() < 1e-9, "the body sees the command");
+        }
+        assert!(
+            a.wheel_momentum().abs() < 0.06 * h0.abs(),
+            "{} from {h0}",
+            a.wheel_momentum()
+        );
+        assert!(a.thruster_impulse() > 0.9 * h0.abs());
+    }
+
+    #[test]
     fn friction_is_viscous_plus_regularized_coulomb() {
         let mut f = JointFriction::default();
         f.joints[2] = Friction {
