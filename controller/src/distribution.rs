@@ -65,10 +65,11 @@ fn fit<T: Real>(tau: &SVector<T, 7>, lo: &[T; 7], hi: &[T; 7]) -> T {
 
 /// How far beyond its bounds `t` is: `t / hi` or `t / lo` (1 at the bound).
 fn ratio<T: Real>(t: T, lo: T, hi: T) -> T {
+    // On magnitudes: a one-sided bound of zero (`lo = 0`) must give +inf, not -inf.
     if t >= T::zero() {
-        t / hi
+        t / hi.abs()
     } else {
-        t / lo
+        -t / lo.abs()
     }
 }
 
