@@ -179,9 +179,12 @@ fn carrier_20_in_the_plant_alone_is_flagged_and_the_flight_goes_on() {
             c.achieved
         );
     }
+    // PD completes within its limits; its demand is mostly scaled by its own limits (the
+    // observer then re-synchronizes), so the flag is not asserted for it: the plant's
+    // clipping is reported.
     let (sc, _, s, peak) = run("plant-only-20nm", LawKind::Pd);
     within_configured(&sc, &peak);
-    assert!(s.actuators.mismatch_steps > 0);
+    assert!(s.actuators.plant_saturated_by[0] > 0);
 }
 
 #[test]

@@ -303,14 +303,17 @@ mod tests {
         let h = 1e-3;
         let mut seen_half = false;
         for _ in 0..5000 {
-            let t = a.deliver(&[2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], h)[0];
+            // The envelope is that of the state before the interval.
             let frac = -a.wheel_momentum() / 1.0;
-            // Above the knee the torque is at most 2 (1 - frac) / 0.5 (of the state before).
+            let t = a.deliver(&[2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], h)[0];
             assert!(t <= 2.0 + 1e-12);
+            if frac > 0.5 {
+                assert!(t <= 2.0 * (1.0 - frac) / 0.5 + 1e-12, "{t} at {frac}");
+                assert_ne!(a.clipped() & WHEEL_FULL, 0);
+            }
             if frac > 0.75 {
                 seen_half = true;
-                assert!(t < 1.0 + 1e-3, "{t} at {frac}");
-                assert_ne!(a.clipped() & WHEEL_FULL, 0);
+                assert!(t <= 1.0, "{t} at {frac}");
             }
         }
         assert!(seen_half);
