@@ -118,8 +118,16 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // periods since the last accepted step (step refused; since 1.1).
 #define DSR_FAULT_TIME_JUMP (1u << 11)
 
+// Fault bit: an actuator did not follow its command (saturation the controller was not
+// told of); the start is shaped again, slower (the step is not refused; since 1.1).
+#define DSR_FAULT_ACTUATOR_MISMATCH (1u << 12)
+
+// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
+// transition within the torque limits before stage 3); the motors stay off (since 1.1).
+#define DSR_FAULT_START_REFUSED (1u << 13)
+
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-#define DSR_FAULT_COUNT 12u
+#define DSR_FAULT_COUNT 14u
 
 // Size of version 1.0 of [`dsr_telemetry_f64`]: the smallest `struct_size` accepted.
 #define DSR_TELEMETRY_F64_V1_SIZE 328u

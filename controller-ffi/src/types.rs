@@ -60,8 +60,14 @@ pub const DSR_FAULT_FORCE_UNREACHABLE: u32 = 1u32 << 10;
 /// Fault bit: while driving, time advanced by more than `input_limits.time_jump` control
 /// periods since the last accepted step (step refused; since 1.1).
 pub const DSR_FAULT_TIME_JUMP: u32 = 1u32 << 11;
+/// Fault bit: an actuator did not follow its command (saturation the controller was not
+/// told of); the start is shaped again, slower (the step is not refused; since 1.1).
+pub const DSR_FAULT_ACTUATOR_MISMATCH: u32 = 1u32 << 12;
+/// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
+/// transition within the torque limits before stage 3); the motors stay off (since 1.1).
+pub const DSR_FAULT_START_REFUSED: u32 = 1u32 << 13;
 /// Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-pub const DSR_FAULT_COUNT: u32 = 12u32;
+pub const DSR_FAULT_COUNT: u32 = 14u32;
 
 const _: () = {
     assert!(DSR_FAULT_INPUT_NON_FINITE == Faults::INPUT_NON_FINITE.0);
@@ -76,6 +82,8 @@ const _: () = {
     assert!(DSR_FAULT_WATCHDOG == Faults::WATCHDOG.0);
     assert!(DSR_FAULT_FORCE_UNREACHABLE == Faults::FORCE_UNREACHABLE.0);
     assert!(DSR_FAULT_TIME_JUMP == Faults::TIME_JUMP.0);
+    assert!(DSR_FAULT_ACTUATOR_MISMATCH == Faults::ACTUATOR_MISMATCH.0);
+    assert!(DSR_FAULT_START_REFUSED == Faults::START_REFUSED.0);
     assert!(DSR_FAULT_COUNT as usize == Faults::COUNT);
     assert!(DSR_STAGE_STABILIZE == Stage::Stabilize as u32);
     assert!(DSR_STAGE_CLOSE == Stage::Close as u32);

@@ -36,8 +36,15 @@ impl Faults {
     /// accepted step while the motors were driven: the step was refused (the reference is
     /// never evaluated at a time that jumped).
     pub const TIME_JUMP: Faults = Faults(1 << 11);
+    /// An actuator did not follow its command (saturation the controller was not told of):
+    /// the acceleration residual exceeded its bound; the start is shaped again from where
+    /// the robot is, slower (not refusing).
+    pub const ACTUATOR_MISMATCH: Faults = Faults(1 << 12);
+    /// The start was refused: the momentum to absorb exceeds the wheel's capacity, or the
+    /// transition the torque limits allow does not end before stage 3 (motors stay off).
+    pub const START_REFUSED: Faults = Faults(1 << 13);
     /// Number of defined flags.
-    pub const COUNT: usize = 12;
+    pub const COUNT: usize = 14;
     /// Flags that refuse the step (safe output instead of a control output).
     pub const REFUSING: Faults = Faults(
         Self::INPUT_NON_FINITE.0

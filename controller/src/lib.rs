@@ -9,8 +9,10 @@
 //! - [`impedance`], [`funnel`], [`rbf`], [`law`]: the outer loop, prescribed performance,
 //!   the network and the inner-loop laws (Section 3).
 //! - [`contact`]: online estimate of the jack's stiffness, damping and the sensor bias.
-//! - [`distribution`]: from task command to the seven actuators; [`squeeze`]: the
-//!   internal-force regulation through its null space.
+//! - [`distribution`]: from task command to the seven actuators, within their limits;
+//!   [`squeeze`]: the internal-force regulation through its null space.
+//! - [`guidance`], [`mismatch`]: the start shaped to the actuators, the wheel's momentum,
+//!   an actuator that does not follow.
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
@@ -22,15 +24,17 @@ pub mod distribution;
 pub mod faults;
 pub mod filter;
 pub mod funnel;
+pub mod guidance;
 pub mod impedance;
 pub mod law;
+pub mod mismatch;
 pub mod mission;
 pub mod model;
 pub mod rbf;
 pub mod real;
 pub mod squeeze;
 
-pub use config::{Config, ConfigError, LawKind, MissionMode, Profile};
+pub use config::{ActuatorModel, Config, ConfigError, LawKind, MissionMode, Profile};
 pub use controller::{
     Command, ContactTelemetry, Controller, Mode, Output, Sensors, Status, Telemetry,
 };

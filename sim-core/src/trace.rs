@@ -162,6 +162,9 @@ pub struct TraceRow {
     pub contact: ContactRow,
     /// The grasp's loads at this state under the torques acting from it (NaN: unknown).
     pub grasp: GraspLoads<f64>,
+    /// What the plant's actuators clipped over the step (not a trace column): bit `i`
+    /// actuator `i`, bit 7 the wheel's momentum (`world::actuators::WHEEL_FULL`).
+    pub clipped: u8,
 }
 
 /// The contact in one step: what the plant did, what the sensor read, what the controller
@@ -240,6 +243,7 @@ impl TraceRow {
                 ctrl: [tel.x_plan[2], tel.fd],
             },
             grasp: unknown_grasp(),
+            clipped: 0,
         }
     }
 

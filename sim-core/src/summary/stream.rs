@@ -232,6 +232,8 @@ pub struct Summarizer<'a> {
     steps: usize,
     fault_steps: usize,
     saturated_steps: usize,
+    actuators: super::ActuatorSummary,
+    refused: Option<TraceRow>,
     last: Option<TraceRow>,
 }
 
@@ -261,6 +263,8 @@ impl<'a> Summarizer<'a> {
             steps: 0,
             fault_steps: 0,
             saturated_steps: 0,
+            actuators: super::ActuatorSummary::default(),
+            refused: None,
             last: None,
         }
     }
@@ -274,8 +278,23 @@ impl<'a> Summarizer<'a> {
         }
         let d = deviation(r);
         let converged_from = self.enabled_at.map(|t| t + self.settle);
+        let a = &s.controller.actuators;
+        let mut off = false;
+        if (a.shaped_start || a.mismatch_ratio.is_finite())
+            && (r.stage == 1 || r.stage == 2)
+            && r.enabled()
+        {
+            // The shaped start (controller guidance, stages 1-2, before any contact: there
+            // the compliant reference is the plan): the claims' window of the stage begins
+            // where the reference has joined the plan (f32 telemetry: within 1e-5).
+            off = (0..4).any(|i| (r.xc[i] - r.xd[i]).abs() > 1e-5);
+            if off {
+                self.converged[usize::from(r.stage - 1)] = Window::default();
+                self.actuators.transition_until = Some(r.t);
+            }
+        }
         for (i, &(a, b)) in STAGES.iter().enumerate() {
-            if converged_from.is_some_and(|c| r.t >= a.max(c)) && r.t < b {
+            if !off && converged_from.is_some_and(|c| r.t >= a.max(c)) && r.t < b {
                 self.converged[i].add(&d);
             }
             if r.t >= (b - 1.0).max(a) && r.t < b {
@@ -321,6 +340,19 @@ impl<'a> Summarizer<'a> {
         self.steps += 1;
         self.fault_steps += usize::from(r.faults != 0);
         self.saturated_steps += usize::from(r.saturation < 1.0);
+        let act = &mut self.actuators;
+        act.plant_saturated_steps += usize::from(r.clipped != 0);
+        for (bit, n) in act.plant_saturated_by.iter_mut().enumerate() {
+            *n += usize::from(r.clipped & (1 << bit) != 0);
+        }
+        if r.faults & controller::Faults::ACTUATOR_MISMATCH.0 != 0 {
+            act.mismatch_steps += 1;
+            act.mismatch_from.get_or_insert(r.t);
+        }
+        if r.faults & controller::Faults::START_REFUSED.0 != 0 {
+            act.start_refused_at.get_or_insert(r.t);
+            self.refused.get_or_insert(*r);
+        }
         self.last = Some(*r);
     }
 
@@ -366,9 +398,15 @@ impl<'a> Summarizer<'a> {
                     }
                     w.accuracy(from, b)
                 };
+                // The window starts where a shaped start joined the plan.
+                let joined = match self.actuators.transition_until {
+                    Some(t) if t >= a && t < b => t + self.scenario.controller.dt,
+                    _ => a,
+                };
                 StageSummary {
                     stage: i as u8 + 1,
-                    converged: converged_from.and_then(|c| self.converged[i].accuracy(a.max(c), b)),
+                    converged: converged_from
+                        .and_then(|c| self.converged[i].accuracy(a.max(c).max(joined), b)),
                     steady,
                 }
             })
@@ -565,6 +603,48 @@ impl<'a> Summarizer<'a> {
                 contact.peak_bottom_force
             ));
         }
+        let act = &self.actuators;
+        if act.plant_saturated_steps > 0 {
+            let names = [
+                "tau0",
+                "tau1",
+                "tau2",
+                "tau3",
+                "tau4",
+                "tau5",
+                "tau6",
+                "wheel full",
+            ];
+            let by: Vec<String> = act
+                .plant_saturated_by
+                .iter()
+                .zip(names)
+                .filter(|(n, _)| **n > 0)
+                .map(|(n, name)| format!("{name} {n}"))
+                .collect();
+            notes.push(format!(
+                "plant actuator saturation: {} steps clipped ({})",
+                act.plant_saturated_steps,
+                by.join(", ")
+            ));
+        }
+        if let Some(t) = act.mismatch_from {
+            notes.push(format!(
+                "ACTUATOR_MISMATCH from t = {t:.3} s ({} steps): an actuator did not follow its command; the start was shaped again, slower",
+                act.mismatch_steps
+            ));
+        }
+        if let Some(t) = act.start_refused_at {
+            notes.push(format!(
+                "START_REFUSED at t = {t:.3} s: {}",
+                start_bound(scenario, self.refused.as_ref())
+            ));
+        }
+        if let Some(t) = act.transition_until {
+            notes.push(format!(
+                "shaped start: the reference joined the plan at t = {t:.3} s; the accuracy window of that stage starts there"
+            ));
+        }
         let sim_time = last.map_or(0.0, |r| r.t);
         Summary {
             scenario: scenario.name.clone(),
@@ -589,6 +669,7 @@ impl<'a> Summarizer<'a> {
             notes,
             fault_steps: self.fault_steps,
             saturated_steps: self.saturated_steps,
+            actuators: self.actuators.clone(),
             enabled_at: self.enabled_at,
             converged_from: self.enabled_at.map(|t| t + self.settle),
             wall_time,
@@ -608,5 +689,59 @@ impl<'a> Summarizer<'a> {
                 cause: None,
             },
         }
+    }
+}
+
+/// The physical bound behind a refused start: the chain's angular momentum about its
+/// centre of mass at the refusal (from the true state and the plant's parameters, the
+/// controller's own model equations), the wheel's capacity and the time the carrier's
+/// torque needs to absorb it.
+fn start_bound(scenario: &crate::scenario::Scenario, first: Option<&TraceRow>) -> String {
+    let a = &scenario.controller.actuators;
+    let limit0 = scenario.controller.torque_limit[0];
+    let Some(r) = first else {
+        return "no state recorded".into();
+    };
+    let p = &scenario.plant.params;
+    let (q, qd) = (
+        controller::model::RobotVector::from(r.q),
+        controller::model::RobotVector::from(r.qd),
+    );
+    let h = controller::model::reduced_model(p, &q, &qd)
+        .map(|m| controller::guidance::momentum_about_com(&m, &qd));
+    let c = &scenario.controller;
+    let needed = controller::model::reduced_model(p, &q, &qd).and_then(|m| {
+        let task = controller::model::task_model(p, &q, &qd, &m)?;
+        let plan = controller::mission::reference(&c.mission, r.t);
+        let x: [f64; 4] = task.x.into();
+        let x_d: [f64; 4] = task.xd.into();
+        let e0: [f64; 4] = std::array::from_fn(|i| x[i] - plan.x[i]);
+        let e0_d: [f64; 4] = std::array::from_fn(|i| x_d[i] - plan.xd[i]);
+        let hm = controller::guidance::momentum_about_com(&m, &qd);
+        Ok(controller::guidance::transition_time(
+            &m,
+            &task,
+            &e0,
+            &e0_d,
+            if a.dumping { 0.0 } else { hm },
+            &c.torque_limit,
+            a.start_authority,
+            a.start_time,
+        ))
+    });
+    let available = controller::mission::STAGE_3_START - r.t;
+    match (h, needed) {
+        (Ok(h), Ok(t)) => format!(
+            "momentum to absorb {:.2} N m s (wheel {:.2} N m s{}); at {:.2} N m ({:.0} % of it for the start) the transition to the plan needs {} s, {:.2} s are left before stage 3 (absorbing the momentum alone: {:.2} s at the full torque)",
+            h.abs(),
+            a.wheel_momentum,
+            if a.dumping { ", unloaded by thrusters" } else { "" },
+            limit0,
+            a.start_authority * 100.0,
+            t.map_or("no finite".into(), |t| format!("{t:.2}")),
+            available,
+            h.abs() / limit0
+        ),
+        (Err(e), _) | (_, Err(e)) => format!("momentum not evaluated ({e:?})"),
     }
 }

@@ -314,6 +314,7 @@ mod tests {
                         net: [0.0, 22.0, 0.0],
                         internal: [20.0 * s, -1.0, 5.0 * s],
                     },
+                    clipped: 0,
                 }
             })
             .collect()
