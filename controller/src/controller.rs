@@ -32,6 +32,7 @@ use crate::impedance::Admittance;
 use crate::law::{pd_force, ppc_error_acceleration};
 use crate::mission::{reference, replan, Stage};
 use crate::model::{reduced_model, task_model, ModelError, RobotVector};
+use crate::nav::{Measurements, NavConfig, NavConfigError, NavTelemetry, Navigator};
 use crate::rbf::{self, Weights, INPUTS, NEURONS};
 use crate::real::Real;
 
@@ -311,6 +312,9 @@ impl<T: Real> State<T> {
 pub struct Controller<T: Real> {
     cfg: Config<T>,
     st: State<T>,
+    /// The navigation of the flight input ([`Controller::step_flight`]); kept over Reset
+    /// and reconfiguration (what it knows of the sensors is not the laws' memory).
+    nav: Navigator<T>,
 }
 
 /// The fault a model error raises.
@@ -332,10 +336,31 @@ impl<T: Real> Controller<T> {
     /// A controller in Standby with a validated configuration.
     pub fn new(cfg: Config<T>) -> Result<Self, ConfigError> {
         let cfg = cfg.validated()?;
+        let nav = Navigator::nominal(cfg.dt);
         Ok(Self {
             st: State::new(&cfg),
             cfg,
+            nav,
         })
+    }
+
+    /// Replaces the navigation's tuning (not while Active); its memory restarts.
+    pub fn set_navigation(&mut self, nav: NavConfig<T>) -> Result<(), NavConfigError> {
+        if self.st.mode == Mode::Active {
+            return Err(NavConfigError::Busy);
+        }
+        self.nav = Navigator::new(nav, self.cfg.dt)?;
+        Ok(())
+    }
+
+    /// The navigation (its tuning and flag counters).
+    pub fn navigator(&self) -> &Navigator<T> {
+        &self.nav
+    }
+
+    /// The navigation's telemetry of the last flight step.
+    pub fn navigation(&self) -> NavTelemetry<T> {
+        self.nav.telemetry()
     }
 
     /// The configuration in force.
@@ -512,8 +537,38 @@ impl<T: Real> Controller<T> {
         (q, qd)
     }
 
-    /// One control step.
+    /// One control step on the full state (the paper's input: every coordinate and rate).
     pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
+        self.step_inner(s, false)
+    }
+
+    /// One control step on the flight sensor suite: the navigation estimates the state
+    /// (docs/CONTROLLER.md, "Navigation"), the laws act on the estimate, and the
+    /// navigation takes back the step's model and torques for its next propagation.
+    pub fn step_flight(&mut self, m: &Measurements<T>) -> Output<T> {
+        if !m.t.is_finite() {
+            return self.refuse(Faults::INPUT_NON_FINITE);
+        }
+        if let Some(last) = self.st.last_t {
+            if !(m.t > last) {
+                return self.refuse(Faults::TIME_NOT_MONOTONIC);
+            }
+        }
+        let (q, qd) = self.nav.estimate(m);
+        let s = Sensors {
+            t: m.t,
+            q,
+            qd,
+            fe: m.fe,
+        };
+        let out = self.step_inner(&s, true);
+        if out.status.faults.contains(Faults::REFUSING) {
+            self.nav.no_feedback();
+        }
+        out
+    }
+
+    fn step_inner(&mut self, s: &Sensors<T>, flight: bool) -> Output<T> {
         let input = self.check(s);
         if !input.is_empty() {
             return self.refuse(input);
@@ -686,6 +741,20 @@ impl<T: Real> Controller<T> {
         }
         self.st.estimator = estimator;
         self.st.plan_stiffness = plan_k;
+        if flight {
+            self.nav.feedback(
+                &cfg.model,
+                &reduced.mc,
+                &reduced.bc,
+                &reduced.actuation,
+                &reduced.schur,
+                &reduced.kinematics,
+                &task.x,
+                &task.jacobian.row(2).transpose(),
+                fe_used,
+                &torques,
+            );
+        }
 
         self.st.telemetry = Telemetry {
             x,

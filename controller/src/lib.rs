@@ -10,6 +10,8 @@
 //!   the network and the inner-loop laws (Section 3).
 //! - [`contact`]: online estimate of the jack's stiffness, damping and the sensor bias.
 //! - [`distribution`]: from task command to the seven actuators.
+//! - [`nav`]: the state estimated from the flight sensor suite (gyro, star tracker,
+//!   encoders, docking camera).
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
@@ -25,6 +27,7 @@ pub mod impedance;
 pub mod law;
 pub mod mission;
 pub mod model;
+pub mod nav;
 pub mod rbf;
 pub mod real;
 
@@ -34,4 +37,5 @@ pub use controller::{
 };
 pub use faults::{FaultCounters, Faults};
 pub use mission::Stage;
+pub use nav::{Fresh, Measurements, NavConfig, NavFlags, NavTelemetry};
 pub use real::Real;

@@ -6,8 +6,9 @@ use std::time::Instant;
 use crate::endpoint::Endpoint;
 use crate::plant::{CaptureReport, Plant, PlantError};
 use crate::scenario::Scenario;
-use crate::trace::TraceRow;
+use crate::trace::{NavRow, TraceRow};
 use crate::world::actuators::Actuators;
+use crate::world::sensors::suite::FlightSuite;
 use crate::world::sensors::SensorModel;
 use crate::world::timing::Timing;
 use controller::model::task_vector;
@@ -197,6 +198,20 @@ pub fn fly_each(
     let steps = (scenario.duration / dt).round() as u64;
     let mut force_sensor = crate::world::force_sensor::ForceSensor::new(scenario.force_sensor);
     let mut sensor_model = SensorModel::new(scenario.noise, scenario.sensors, dt);
+    let flight = &scenario.flight;
+    let mut suite = flight.enabled.then(|| {
+        FlightSuite::new(
+            flight,
+            scenario.noise.seed,
+            dt,
+            scenario.controller.mission.mouth,
+        )
+    });
+    if flight.enabled {
+        if let Err(e) = endpoint.configure_navigation(&flight.nav_config(dt)) {
+            return Err(RunError::Endpoint(e));
+        }
+    }
     let mut timing = Timing::new(scenario.timing, scenario.noise.seed);
     let mut actuators = Actuators::new(scenario.actuators);
     let mut made = 0u64;
@@ -207,9 +222,19 @@ pub fn fly_each(
         let t = k as f64 * dt;
         let (q, qd) = (plant.q(), plant.qd());
         let contact = plant.contact(plant.z(), plant.zd());
-        let sensors: Sensors<f64> =
-            sensor_model.measure(t, q.into(), qd.into(), force_sensor.read(contact.force));
-        let reply = match endpoint.exchange(k, &sensors) {
+        let fe_meas = force_sensor.read(contact.force);
+        let true_x: [f64; 4] = task_vector(&config.params, &q).into();
+        let (exchanged, fe_meas) = match suite.as_mut() {
+            None => {
+                let sensors: Sensors<f64> = sensor_model.measure(t, q.into(), qd.into(), fe_meas);
+                (endpoint.exchange(k, &sensors), sensors.fe)
+            }
+            Some(suite) => {
+                let m = suite.measure(t, &q.into(), &qd.into(), &true_x, fe_meas);
+                (endpoint.exchange_flight(k, &m), m.fe)
+            }
+        };
+        let reply = match exchanged {
             Ok(reply) => reply,
             Err(e) => {
                 ending = Ending::Failed {
@@ -233,15 +258,17 @@ pub fn fly_each(
             None
         };
         let applied = actuators.deliver(&act.after, dt - act.split);
-        let mut row = TraceRow::new(
-            t,
-            &plant,
-            task_vector(&config.params, &q).into(),
-            &contact,
-            sensors.fe,
-            &reply,
-        );
+        let mut row = TraceRow::new(t, &plant, true_x, &contact, fe_meas, &reply);
         row.tau = applied;
+        if let Some(suite) = &suite {
+            row.nav = endpoint.navigation().map(|estimate| NavRow {
+                estimate,
+                x: reply.telemetry.x,
+                gyro_bias: suite.gyro_bias(t),
+                offsets: suite.offsets(),
+                cm_velocity: cm_velocity(&plant, &config.params),
+            });
+        }
         // The nominal plan is the host's to know: over a link the controller's telemetry
         // is decimated and held, and would lag the ramp. What the controller re-planned
         // for its estimate of the jack only it knows: Fd in docking, Xd3 and Fd in
@@ -303,4 +330,12 @@ pub fn fly_each(
         enabled_at,
         ending,
     })
+}
+
+/// The system's centre-of-mass velocity (m/s): the frame the navigation's zero-momentum
+/// velocity is expressed in.
+fn cm_velocity(plant: &Plant, params: &controller::model::Params<f64>) -> [f64; 2] {
+    let p = plant.invariants().linear;
+    let m = params.total_mass();
+    [p[0] / m, p[1] / m]
 }

@@ -2,7 +2,7 @@
 //! its [`Reply`], and the controller in this process in `f64` ([`InProcess`]) and `f32`
 //! ([`InProcessF32`]). Across a link the endpoint is `link::HostLink`.
 
-use controller::{Output, Sensors, Telemetry};
+use controller::{Measurements, NavConfig, NavTelemetry, Output, Sensors, Telemetry};
 
 use crate::error::{F32ConfigError, LinkError};
 
@@ -23,6 +23,24 @@ pub trait Endpoint {
     /// One lockstep exchange for control step `k`.
     /// An in-process controller never fails; a link fails when it is lost ([`LinkError`]).
     fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError>;
+
+    /// One lockstep exchange of the flight sensor suite's frame (the controller's
+    /// navigation estimates the state). Endpoints that do not carry it refuse.
+    fn exchange_flight(&mut self, k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        let _ = (k, m);
+        Err(LinkError::NoFlightFrame)
+    }
+
+    /// The navigation's telemetry of the last flight exchange (`None`: not known).
+    fn navigation(&self) -> Option<NavTelemetry<f64>> {
+        None
+    }
+
+    /// Tunes the controller's navigation before a flight on the suite.
+    fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        let _ = nav;
+        Err(LinkError::NoFlightFrame)
+    }
 }
 
 /// The controller in this process.
@@ -36,6 +54,24 @@ impl Endpoint for InProcess {
             output,
             telemetry: *self.0.telemetry(),
         })
+    }
+
+    fn exchange_flight(&mut self, _k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        let output = self.0.step_flight(m);
+        Ok(Reply {
+            output,
+            telemetry: *self.0.telemetry(),
+        })
+    }
+
+    fn navigation(&self) -> Option<NavTelemetry<f64>> {
+        Some(self.0.navigation())
+    }
+
+    fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        self.0
+            .set_navigation(*nav)
+            .map_err(|e| LinkError::Navigation(e.to_string()))
     }
 }
 

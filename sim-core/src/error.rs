@@ -44,6 +44,10 @@ pub enum LinkError {
     DelayOnLoopback,
     /// `--inject`, `--record-link` or `--paced` with `--link inproc` (no link to act on).
     NeedsLink,
+    /// The flight sensor suite over an endpoint that does not carry its frame yet.
+    NoFlightFrame,
+    /// The controller refused the navigation's tuning.
+    Navigation(String),
     /// A link that is not a byte stream where one is needed.
     NotAStream {
         /// The link asked for.
@@ -194,6 +198,10 @@ impl fmt::Display for LinkError {
             LinkError::DelayOnLoopback => f.write_str(
                 "--inject delay/delay_ms: not on --link loopback, whose node answers at once on the simulated clock (a wall-clock delay makes every request time out and be retransmitted); use --link pipe or tcp:HOST:PORT to delay frames",
             ),
+            LinkError::NoFlightFrame => f.write_str(
+                "the flight sensor suite (`flight.enabled`) runs in process only: this link carries the full-state frame",
+            ),
+            LinkError::Navigation(e) => write!(f, "navigation tuning refused: {e}"),
             LinkError::NeedsLink => {
                 f.write_str("--inject, --record-link and --paced need a --link other than inproc")
             }

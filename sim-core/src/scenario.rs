@@ -13,6 +13,7 @@ use crate::error::WorldError;
 use crate::plant::{Environment, PlantConfig};
 use crate::world::actuators::ActuatorConfig;
 use crate::world::force_sensor::ForceSensorConfig;
+use crate::world::sensors::suite::FlightConfig;
 use crate::world::sensors::{Noise, SensorConfig};
 use crate::world::timing::TimingConfig;
 
@@ -105,6 +106,9 @@ pub struct Scenario {
     /// Actuator lag, limits, friction, the carrier's wheel.
     #[serde(default)]
     pub actuators: ActuatorConfig,
+    /// The flight sensor suite and navigation (off: the full-state path above).
+    #[serde(default)]
+    pub flight: FlightConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -138,6 +142,7 @@ impl Default for Scenario {
             sensors: SensorConfig::default(),
             timing: TimingConfig::default(),
             actuators: ActuatorConfig::default(),
+            flight: FlightConfig::default(),
         }
     }
 }
@@ -371,6 +376,7 @@ impl Scenario {
         self.sensors.validate()?;
         self.timing.validate(self.controller.dt)?;
         self.actuators.validate()?;
+        self.flight.validate(self.controller.dt)?;
         Ok(())
     }
 

@@ -91,6 +91,72 @@ pub const REQUIRED_COLUMNS: [&str; 78] = [
     "Fd_ctrl",
 ];
 
+/// The navigation's columns, appended after [`REQUIRED_COLUMNS`] when the flight sensor
+/// suite flies (`flight.enabled`); the full-state path writes none of them. Estimates
+/// (`nav_*`) beside the truth they estimate (`true_*`; the other truths are the columns
+/// above: `th0`, `dth0`, `th1..th6`, `dth1..dth6`, `X1..X4`).
+pub const NAV_COLUMNS: [&str; 44] = [
+    "nav_th0",
+    "nav_dth0",
+    "nav_gyro_bias",
+    "true_gyro_bias",
+    "nav_th0_std",
+    "nav_bias_std",
+    "nav_th1",
+    "nav_th2",
+    "nav_th3",
+    "nav_th4",
+    "nav_th5",
+    "nav_th6",
+    "nav_dth1",
+    "nav_dth2",
+    "nav_dth3",
+    "nav_dth4",
+    "nav_dth5",
+    "nav_dth6",
+    "nav_joint_std",
+    "nav_joint_rate_std",
+    "nav_dx0",
+    "nav_dy0",
+    "true_dx0_zm",
+    "true_dy0_zm",
+    "nav_off1",
+    "nav_off2",
+    "nav_off3",
+    "nav_off4",
+    "nav_off5",
+    "nav_off6",
+    "true_off1",
+    "true_off2",
+    "true_off3",
+    "true_off4",
+    "true_off5",
+    "true_off6",
+    "nav_off_std_max",
+    "nav_X1",
+    "nav_X2",
+    "nav_X3",
+    "nav_X4",
+    "nav_flags",
+    "nav_refused_star",
+    "nav_refused_other",
+];
+
+/// The navigation in one step: its telemetry and the truths it is compared with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NavRow {
+    /// The navigation's telemetry.
+    pub estimate: controller::NavTelemetry<f64>,
+    /// The controller's task vector (from the estimate).
+    pub x: [f64; 4],
+    /// The gyro's true bias (rad/s).
+    pub gyro_bias: f64,
+    /// The encoders' true offsets (rad).
+    pub offsets: [f64; 6],
+    /// The system's centre-of-mass velocity (m/s).
+    pub cm_velocity: [f64; 2],
+}
+
 /// One step of the closed loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TraceRow {
@@ -134,6 +200,8 @@ pub struct TraceRow {
     pub mode: u8,
     /// The contact.
     pub contact: ContactRow,
+    /// The navigation (flight sensor suite only).
+    pub nav: Option<NavRow>,
 }
 
 /// The contact in one step: what the plant did, what the sensor read, what the controller
@@ -211,6 +279,7 @@ impl TraceRow {
                 est: tel.contact,
                 ctrl: [tel.x_plan[2], tel.fd],
             },
+            nav: None,
         }
     }
 
@@ -267,6 +336,27 @@ impl TraceRow {
         line.int(e.flags.into());
         line.float(c.ctrl[0]);
         line.float(c.ctrl[1]);
+        if let Some(n) = &self.nav {
+            let e = &n.estimate;
+            let zm = [self.qd[0] - n.cm_velocity[0], self.qd[1] - n.cm_velocity[1]];
+            let off_std = e.offset_std.iter().fold(0.0f64, |m, v| m.max(*v));
+            [e.attitude[0], e.attitude[1], e.gyro_bias, n.gyro_bias]
+                .iter()
+                .chain(&e.attitude_std)
+                .chain(&e.joints)
+                .chain(&e.joint_rates)
+                .chain(&e.joint_std)
+                .chain(&e.velocity)
+                .chain(&zm)
+                .chain(&e.offsets)
+                .chain(&n.offsets)
+                .chain(&[off_std])
+                .chain(&n.x)
+                .for_each(|x| line.float(*x));
+            line.int(e.flags.0.into());
+            line.int(e.refused[0].into());
+            line.int((e.refused[1] + e.refused[2] + e.refused[3]).into());
+        }
     }
 }
 
@@ -313,9 +403,19 @@ impl std::fmt::Debug for Line {
 }
 
 impl<W: Write> TraceWriter<W> {
-    /// Writes the header.
-    pub fn new(mut out: W) -> std::io::Result<Self> {
+    /// Writes the header (the full-state path's columns).
+    pub fn new(out: W) -> std::io::Result<Self> {
+        Self::with_columns(out, false)
+    }
+
+    /// Writes the header, with the navigation's columns when `navigation` (rows must
+    /// then carry [`TraceRow::nav`]).
+    pub fn with_columns(mut out: W, navigation: bool) -> std::io::Result<Self> {
         out.write_all(REQUIRED_COLUMNS.join(",").as_bytes())?;
+        if navigation {
+            out.write_all(b",")?;
+            out.write_all(NAV_COLUMNS.join(",").as_bytes())?;
+        }
         out.write_all(b"\n")?;
         Ok(Self {
             out,
@@ -341,7 +441,8 @@ impl<W: Write> TraceWriter<W> {
 
 /// Writes the rows as CSV (see [`TraceWriter`]).
 pub fn write_csv<W: Write>(rows: &[TraceRow], out: W) -> std::io::Result<()> {
-    let mut w = TraceWriter::new(out)?;
+    let navigation = rows.first().is_some_and(|r| r.nav.is_some());
+    let mut w = TraceWriter::with_columns(out, navigation)?;
     for r in rows {
         w.row(r)?;
     }

@@ -34,6 +34,9 @@ pub struct ReducedModel<T: Real> {
     pub bc: Vector4<T>,
     /// `B` (4x7): `tauc = B [tau0, tau1..tau6]`.
     pub actuation: SMatrix<T, 4, 7>,
+    /// The Schur factor `K = Mh21 Mh11^-1` (4x2) that eliminated `x0, y0`; `K^T qc'` is
+    /// `Mh11^-1 Mh12 qc'`, the carrier velocity the momentum sets (navigation).
+    pub schur: SMatrix<T, 4, 2>,
     /// The velocity map the model was built from.
     pub map: VelocityMap<T>,
     /// The kinematics of the configuration (reused by the task space).
@@ -68,6 +71,7 @@ pub fn reduced_model<T: Real>(
         mc,
         bc,
         actuation,
+        schur: k,
         map,
         kinematics,
     })

@@ -400,6 +400,7 @@ mod tests {
             saturation: 1.0,
             mode: u8::from(enabled),
             contact,
+            nav: None,
         }
     }
 

@@ -182,7 +182,7 @@ fn fly_streaming(
     let path = dir.join("trace.csv");
     let file =
         File::create(&path).map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
-    let mut trace = TraceWriter::new(BufWriter::new(file))
+    let mut trace = TraceWriter::with_columns(BufWriter::new(file), scenario.flight.enabled)
         .map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
     let bar = progress(quiet, law_name(law));
     let flight = fly_observed(scenario, endpoint, |k, n, row| {

@@ -299,6 +299,7 @@ mod tests {
                     saturation: 1.0,
                     mode: u8::from(t >= 1.5),
                     contact: Default::default(),
+                    nav: None,
                 }
             })
             .collect()

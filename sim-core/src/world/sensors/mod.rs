@@ -1,5 +1,13 @@
 //! Sensor models (plant side, seeded): what the controller is told about the true state.
 //!
+//! Two paths. The paper's **full-state** path (this module: [`SensorModel`], scenario
+//! sections `[noise]` and `[sensors]`) reports every coordinate and rate with optional
+//! errors. The **flight suite** ([`suite`], scenario `[flight]`) reports what a spacecraft
+//! can sense: [`star_tracker`], [`gyro`], [`encoders`], [`docking_camera`], for the
+//! controller's navigation. Sample clocks and delay lines: [`delay`].
+//!
+//! The full-state path:
+//!
 //! Per channel of `q = [x0, y0, th0, th1..th6]` and `q'`, in this order:
 //!
 //! 1. group white noise of the `[noise]` section (the original shorthand; its random
@@ -18,6 +26,13 @@
 //! The force sensor is left as it was (the `[noise] force` white noise): its model
 //! belongs to the contact work (`world::contact`, force-sensor model), which plugs in at
 //! [`SensorModel::measure`]. All zero: the measurement is the true state, bit for bit.
+
+pub mod delay;
+pub mod docking_camera;
+pub mod encoders;
+pub mod gyro;
+pub mod star_tracker;
+pub mod suite;
 
 use crate::error::WorldError;
 
@@ -143,7 +158,7 @@ pub fn quantize(x: f64, q: f64) -> f64 {
 }
 
 /// Seed of the streams of step 2 (apart from the `[noise]` stream, which keeps `seed`).
-fn derived_seed(seed: u64, stream: u64) -> u64 {
+pub(crate) fn derived_seed(seed: u64, stream: u64) -> u64 {
     // SplitMix64 of (seed, stream): independent, reproducible streams.
     let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

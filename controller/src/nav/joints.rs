@@ -1,0 +1,202 @@
+//! Joint angle and rate from absolute encoders: per joint a two-state Kalman filter
+//! propagated with the model's acceleration of the commanded torques (its error a
+//! piecewise-constant white acceleration `sa`), and an encoder monitor (stale, frozen,
+//! out of range, gated).
+//!
+//! Predict `th += w dt + a dt^2 / 2`, `w += a dt`, `P = F P F^T + sa^2 G G^T`,
+//! `G = [dt^2 / 2, dt]`; correct with `nu = z - d^ - th`, `H = [1, 0]`. From a wide
+//! prior it converges in a few steps to the steady state of the alpha-beta tracker
+//! (Kalata 1984), which [`TrackerGains`] gives in closed form for the telemetry: with the
+//! tracking index
+//! `lambda = sa dt^2 / sn` (`sa`: the model's acceleration error, rad/s^2, 1 sigma; `sn`:
+//! encoder noise, rad), `r = (4 + lambda - sqrt(8 lambda + lambda^2)) / 4`,
+//! `alpha = 1 - r^2`, `beta = 2 (2 - alpha) - 4 sqrt(1 - alpha)`; the steady post-update
+//! covariance is `P11 = alpha sn^2`, `P12 = beta sn^2 / dt`,
+//! `P22 = beta (2 alpha - beta) / (2 (1 - alpha)) sn^2 / dt^2`. No joint-rate sensor: the
+//! rate comes from the model and the angles.
+
+use crate::real::{c, Real};
+
+/// Steady-state gains and statistics of one tracker (from the configuration, once).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackerGains<T> {
+    /// Angle gain `alpha`.
+    pub alpha: T,
+    /// Rate gain `beta / dt` (1/s).
+    pub beta_dt: T,
+    /// Standard deviations of the post-update angle (rad) and rate (rad/s).
+    pub std: [T; 2],
+    /// Innovation gate: the largest `|nu|` accepted (rad).
+    pub gate: T,
+}
+
+impl<T: Real> TrackerGains<T> {
+    /// Gains for period `dt`, acceleration error `sa`, encoder noise `sn`, gate in sigmas.
+    pub fn new(dt: T, sa: T, sn: T, gate_sigma: T) -> Self {
+        let (one, two, four) = (T::one(), c::<T>(2.0), c::<T>(4.0));
+        let sn = sn.max(c(1e-12));
+        let lambda = sa * dt * dt / sn;
+        let r = (four + lambda - (c::<T>(8.0) * lambda + lambda * lambda).sqrt()) / four;
+        let alpha = one - r * r;
+        let beta = two * (two - alpha) - four * (one - alpha).sqrt();
+        let p11 = alpha * sn * sn;
+        let p22 = beta * (two * alpha - beta) / (two * (one - alpha)) * sn * sn / (dt * dt);
+        // Innovation variance: predicted angle variance plus the noise, sn^2 / (1 - alpha).
+        let s = sn * sn / (one - alpha);
+        Self {
+            alpha,
+            beta_dt: beta / dt,
+            std: [p11.sqrt(), p22.max(T::zero()).sqrt()],
+            gate: gate_sigma * s.sqrt(),
+        }
+    }
+}
+
+/// Encoder monitor verdicts (bits of [`super::NavFlags`] per joint are built from these).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EncoderStatus {
+    /// No new sample for longer than the stale limit.
+    pub stale: bool,
+    /// The reading has not changed while the estimate moved by more than the limit.
+    pub frozen: bool,
+    /// The reading was out of range or not finite this step.
+    pub out_of_range: bool,
+    /// The innovation was refused this step.
+    pub gated: bool,
+}
+
+/// One joint's tracker and monitor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Joint<T> {
+    /// Angle estimate (rad, offset removed).
+    pub angle: T,
+    /// Rate estimate (rad/s).
+    pub rate: T,
+    /// The last raw reading and the estimate when it last changed.
+    last_reading: T,
+    angle_at_change: T,
+    /// Steps since the last valid sample, and refusals in a row.
+    since_sample: u32,
+    refused_in_row: u32,
+    /// Initialized by a first reading.
+    pub primed: bool,
+    /// Covariance `[P_thth, P_thw, P_ww]`.
+    pub p: [T; 3],
+    /// This step's verdicts.
+    pub status: EncoderStatus,
+}
+
+/// Limits of the monitor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Monitor<T> {
+    /// Steps without a sample before the encoder is stale.
+    pub stale_steps: u32,
+    /// Net estimated motion (rad) under an unchanged reading that declares it frozen.
+    pub frozen_angle: T,
+    /// Largest plausible |reading| (rad).
+    pub range: T,
+    /// Refusals in a row after which the tracker re-initializes on the reading (a real
+    /// jump, not an outlier burst).
+    pub reacquire: u32,
+}
+
+impl<T: Real> Joint<T> {
+    /// Not yet initialized.
+    pub fn new() -> Self {
+        let z = T::zero();
+        Self {
+            angle: z,
+            rate: z,
+            last_reading: z,
+            angle_at_change: z,
+            since_sample: 0,
+            refused_in_row: 0,
+            primed: false,
+            p: [z; 3],
+            status: EncoderStatus::default(),
+        }
+    }
+
+    /// One step: propagate with acceleration `a` (error `sa`, 1 sigma), correct with
+    /// `reading` (`None`: no new sample) minus `offset`, encoder noise `sn`, gate in
+    /// sigmas. Returns whether the sample was used.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        m: &Monitor<T>,
+        dt: T,
+        a: T,
+        sa: T,
+        sn: T,
+        gate: T,
+        reading: Option<T>,
+        offset: T,
+    ) -> bool {
+        let half = c::<T>(0.5);
+        let step = self.rate * dt + half * a * dt * dt;
+        self.angle += step;
+        self.rate += a * dt;
+        let [p00, p01, p11] = self.p;
+        let (g0, g1) = (half * dt * dt, dt);
+        let q = sa * sa;
+        self.p = [
+            p00 + dt * (p01 + p01 + dt * p11) + q * g0 * g0,
+            p01 + dt * p11 + q * g0 * g1,
+            p11 + q * g1 * g1,
+        ];
+        self.since_sample = self.since_sample.saturating_add(1);
+        let mut status = EncoderStatus::default();
+        let mut used = false;
+        if let Some(z) = reading {
+            if !(z.abs() <= m.range) {
+                status.out_of_range = true;
+            } else if !self.primed {
+                self.angle = z - offset;
+                self.angle_at_change = self.angle;
+                self.last_reading = z;
+                self.primed = true;
+                // The rate is unknown: a wide prior (1 rad/s) the next samples narrow.
+                self.p = [sn * sn, T::zero(), T::one()];
+                self.since_sample = 0;
+                used = true;
+            } else {
+                if z != self.last_reading {
+                    self.last_reading = z;
+                    self.angle_at_change = self.angle;
+                }
+                self.since_sample = 0;
+                status.frozen = (self.angle - self.angle_at_change).abs() > m.frozen_angle;
+                let nu = z - offset - self.angle;
+                let [p00, p01, p11] = self.p;
+                let s = p00 + sn * sn;
+                if status.frozen {
+                    // A frozen encoder says nothing: coast on the model.
+                } else if nu * nu <= gate * gate * s || self.refused_in_row >= m.reacquire {
+                    let (k0, k1) = (p00 / s, p01 / s);
+                    self.angle += k0 * nu;
+                    self.rate += k1 * nu;
+                    let tiny = c::<T>(1e-30);
+                    self.p = [
+                        (p00 - k0 * p00).max(tiny),
+                        p01 - k0 * p01,
+                        (p11 - k1 * p01).max(tiny),
+                    ];
+                    self.refused_in_row = 0;
+                    used = true;
+                } else {
+                    status.gated = true;
+                    self.refused_in_row = self.refused_in_row.saturating_add(1);
+                }
+            }
+        }
+        status.stale = self.since_sample > m.stale_steps;
+        self.status = status;
+        used
+    }
+}
+
+impl<T: Real> Default for Joint<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
