@@ -167,6 +167,13 @@ impl<T: Real> Joint<T> {
                 self.since_sample = 0;
                 status.frozen = (self.angle - self.angle_at_change).abs() > m.frozen_angle;
                 let nu = z - offset - self.angle;
+                if self.refused_in_row >= m.reacquire {
+                    // Refused in a row: the filter, not the encoder, is off. Widen by the
+                    // disagreement (angle, and the rate that would explain it) and accept.
+                    let w = nu / (c::<T>(m.reacquire as f64) * dt);
+                    self.p[0] += nu * nu;
+                    self.p[2] += w * w;
+                }
                 let [p00, p01, p11] = self.p;
                 let s = p00 + sn * sn;
                 if status.frozen {

@@ -183,6 +183,15 @@ pub struct NavConfig<T> {
     pub encoder_noise: T,
     /// The model's acceleration error on the left arm's joints (rad/s^2, 1 sigma).
     pub model_accel_noise: T,
+    /// The model's acceleration error in proportion to the largest acceleration it
+    /// predicted over the last `model_accel_memory` seconds (actuator lag, command delay,
+    /// mass-property error: a transient's torques are not delivered as commanded, nor when).
+    pub model_accel_fraction: T,
+    /// The actuators' torque bandwidth the propagation assumes (Hz; a first-order lag of
+    /// the commanded torques; 0: delivered as commanded).
+    pub actuator_bandwidth: T,
+    /// Memory of that peak (s; it decays as `exp(-t / memory)`).
+    pub model_accel_memory: T,
     /// Acceleration noise of the right arm's joints, tracked without the model (rad/s^2).
     pub free_accel_noise: T,
     /// Encoder innovation gate (sigmas).
@@ -251,11 +260,14 @@ impl<T: Real> NavConfig<T> {
             star_reacquire: 5,
             encoder_noise: c(3e-6),
             model_accel_noise: c(0.05),
+            model_accel_fraction: c(0.25),
+            model_accel_memory: c(0.03),
+            actuator_bandwidth: c(60.0),
             free_accel_noise: c(0.5),
             encoder_gate: c(8.0),
             encoder_stale_steps: 20,
             encoder_frozen_angle: c(2e-3),
-            encoder_reacquire: 50,
+            encoder_reacquire: 10,
             offsets: true,
             offset_sigma: c(1e-4),
             offset_walk: c(1e-8),
@@ -277,6 +289,9 @@ impl<T: Real> NavConfig<T> {
             (self.star_gate, "star_gate"),
             (self.encoder_noise, "encoder_noise"),
             (self.model_accel_noise, "model_accel_noise"),
+            (self.model_accel_fraction, "model_accel_fraction"),
+            (self.model_accel_memory, "model_accel_memory"),
+            (self.actuator_bandwidth, "actuator_bandwidth"),
             (self.free_accel_noise, "free_accel_noise"),
             (self.encoder_gate, "encoder_gate"),
             (self.encoder_frozen_angle, "encoder_frozen_angle"),
@@ -343,6 +358,13 @@ pub struct Navigator<T: Real> {
     offsets: Offsets<T>,
     /// Model acceleration `qc''` of the last step's torques.
     accel: Vector4<T>,
+    /// Decaying peak of `|qc''|` per left joint, and the decay per step.
+    accel_peak: [T; 3],
+    peak_decay: T,
+    /// The torques the actuators are taken to deliver (lagged commands) and the lag's
+    /// coefficient per step.
+    delivered: [T; 7],
+    lag: T,
     /// `Mh11^-1 Mh12` (2x4) of the last step.
     momentum_map: SMatrix<T, 2, 4>,
     /// Predicted camera pose per step (ring) and the pending camera rows.
@@ -392,6 +414,14 @@ impl<T: Real> Navigator<T> {
             joints: [Joint::new(); 6],
             offsets: Offsets::new(cfg.offset_sigma),
             accel: Vector4::zeros(),
+            accel_peak: [z; 3],
+            peak_decay: (-dt / cfg.model_accel_memory.max(dt)).exp(),
+            delivered: [z; 7],
+            lag: if cfg.actuator_bandwidth > z {
+                T::one() - (-c::<T>(core::f64::consts::TAU) * cfg.actuator_bandwidth * dt).exp()
+            } else {
+                T::one()
+            },
             momentum_map: SMatrix::zeros(),
             camera_ring: [[z; 3]; CAMERA_RING],
             camera_pending: [z; 3],
@@ -503,7 +533,10 @@ impl<T: Real> Navigator<T> {
             let fresh = m.fresh.contains(Fresh::encoder(j));
             let reading = fresh.then_some(m.encoders[j]);
             let (sa, a) = if j < 3 {
-                (cfg.model_accel_noise, self.accel[j + 1])
+                let a = self.accel[j + 1];
+                let peak = &mut self.accel_peak[j];
+                *peak = a.abs().max(*peak * self.peak_decay);
+                (cfg.model_accel_noise + cfg.model_accel_fraction * *peak, a)
             } else {
                 (cfg.free_accel_noise, T::zero())
             };
@@ -593,7 +626,10 @@ impl<T: Real> Navigator<T> {
         fe: T,
         torques: &[T; 7],
     ) {
-        let tau = SMatrix::<T, 7, 1>::from(*torques);
+        for (d, t) in self.delivered.iter_mut().zip(torques) {
+            *d += self.lag * (*t - *d);
+        }
+        let tau = SMatrix::<T, 7, 1>::from(self.delivered);
         match solve::spd4(mc, &(actuation * tau - bc + jy * fe)) {
             Some(a) => self.accel = a,
             None => {

@@ -162,7 +162,11 @@ impl Encoders {
                 .iter()
                 .find(|b| b.joint == j && t >= b.burst.from && t <= b.burst.to);
             if let Some(b) = burst {
-                let sign = if self.samples.is_multiple_of(2) { 1.0 } else { -1.0 };
+                let sign = if self.samples.is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                };
                 z += sign * b.burst.size;
             }
             let frozen = self.cfg.frozen.iter().any(|f| {

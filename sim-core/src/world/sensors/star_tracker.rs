@@ -108,7 +108,11 @@ impl StarTracker {
             let w: f64 = StandardNormal.sample(rng);
             let mut z = th0 + self.cfg.alignment + self.cfg.noise * w;
             if let Some(b) = self.cfg.outliers.iter().find(|b| t >= b.from && t <= b.to) {
-                let sign = if self.samples.is_multiple_of(2) { 1.0 } else { -1.0 };
+                let sign = if self.samples.is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                };
                 z += sign * b.size;
             }
             self.samples += 1;
