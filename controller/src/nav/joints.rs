@@ -72,9 +72,12 @@ pub struct Joint<T> {
     pub angle: T,
     /// Rate estimate (rad/s).
     pub rate: T,
-    /// The last raw reading and the estimate when it last changed.
+    /// The last raw reading and the path the estimate travelled since it last changed.
     last_reading: T,
-    angle_at_change: T,
+    moved: T,
+    /// This step's reading less the offset and the post-update estimate (rad): what the
+    /// closure rows add to the residual computed at the estimate.
+    pub residual: T,
     /// Steps since the last valid sample, and refusals in a row.
     since_sample: u32,
     refused_in_row: u32,
@@ -108,7 +111,8 @@ impl<T: Real> Joint<T> {
             angle: z,
             rate: z,
             last_reading: z,
-            angle_at_change: z,
+            moved: z,
+            residual: z,
             since_sample: 0,
             refused_in_row: 0,
             primed: false,
@@ -136,6 +140,7 @@ impl<T: Real> Joint<T> {
         let step = self.rate * dt + half * a * dt * dt;
         self.angle += step;
         self.rate += a * dt;
+        self.moved += step.abs();
         let [p00, p01, p11] = self.p;
         let (g0, g1) = (half * dt * dt, dt);
         let q = sa * sa;
@@ -152,7 +157,7 @@ impl<T: Real> Joint<T> {
                 status.out_of_range = true;
             } else if !self.primed {
                 self.angle = z - offset;
-                self.angle_at_change = self.angle;
+                self.moved = T::zero();
                 self.last_reading = z;
                 self.primed = true;
                 // The rate is unknown: a wide prior (1 rad/s) the next samples narrow.
@@ -162,10 +167,10 @@ impl<T: Real> Joint<T> {
             } else {
                 if z != self.last_reading {
                     self.last_reading = z;
-                    self.angle_at_change = self.angle;
+                    self.moved = T::zero();
                 }
                 self.since_sample = 0;
-                status.frozen = (self.angle - self.angle_at_change).abs() > m.frozen_angle;
+                status.frozen = self.moved > m.frozen_angle;
                 let nu = z - offset - self.angle;
                 if self.refused_in_row >= m.reacquire {
                     // Refused in a row: the filter, not the encoder, is off. Widen by the
@@ -197,6 +202,10 @@ impl<T: Real> Joint<T> {
             }
         }
         status.stale = self.since_sample > m.stale_steps;
+        self.residual = match reading {
+            Some(z) if used => z - offset - self.angle,
+            _ => T::zero(),
+        };
         self.status = status;
         used
     }

@@ -198,7 +198,7 @@ pub struct NavConfig<T> {
     pub encoder_gate: T,
     /// Steps without an encoder sample before it is stale.
     pub encoder_stale_steps: u32,
-    /// Net estimated motion under an unchanged reading that declares an encoder frozen (rad).
+    /// Path of the estimate under an unchanged reading that declares an encoder frozen (rad).
     pub encoder_frozen_angle: T,
     /// Gated encoder samples in a row after which the tracker re-acquires.
     pub encoder_reacquire: u32,
@@ -719,6 +719,13 @@ impl<T: Real> Navigator<T> {
                 let s = cfg.closure_noise[1];
                 (res, s * s, false)
             }
+        };
+        // The residual at the readings (simultaneous samples), not at the filtered angles
+        // (whose lags differ between the arms): to first order `h . (z - d^ - th^)` more.
+        let nu = if camera {
+            nu
+        } else {
+            (0..6).fold(nu, |acc, j| acc + h[j] * self.joints[j].residual)
         };
         if self
             .offsets
