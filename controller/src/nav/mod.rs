@@ -672,7 +672,7 @@ impl<T: Real> Navigator<T> {
         let mut h = [z; 6];
         let (nu, r, camera) = if self.camera_rows > 0 {
             // Camera row i of [xBt, yBt, thBt] in the carrier frame: J = R(-th0) J_world.
-            let i = (3 - self.camera_rows) as usize;
+            let i = 3u8.saturating_sub(self.camera_rows) as usize;
             self.camera_rows -= 1;
             let tip_offset = Vector2::new(p.links[2].length + p.grip_left, -p.plug_length);
             let tip = left.point(3, &tip_offset);
