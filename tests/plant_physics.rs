@@ -261,9 +261,9 @@ fn null_space_torques_change_the_internal_load_only() {
         let red = reduced_model(&p, &plant.q(), &plant.qd()).unwrap();
         let tau_c = nalgebra::Vector4::from_fn(|_, _| uniform(&mut r, -20.0, 20.0));
         let pref = nalgebra::SVector::<f64, 7>::from_fn(|_, _| uniform(&mut r, -20.0, 20.0));
-        let limits = [f64::INFINITY; 7];
+        let (lo, hi) = ([f64::NEG_INFINITY; 7], [f64::INFINITY; 7]);
         let dist = |pref| {
-            controller::distribution::distribute(&red.actuation, &tau_c, pref, &limits)
+            controller::distribution::distribute(&red.actuation, &tau_c, pref, &lo, &hi)
                 .unwrap()
                 .torques
         };

@@ -13,6 +13,8 @@
 //!   [`squeeze`]: the internal-force regulation through its null space.
 //! - [`guidance`], [`mismatch`]: the start shaped to the actuators, the wheel's momentum,
 //!   an actuator that does not follow.
+//! - [`nav`]: the state estimated from the flight sensor suite (gyro, star tracker,
+//!   encoders, docking camera).
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
@@ -30,6 +32,7 @@ pub mod law;
 pub mod mismatch;
 pub mod mission;
 pub mod model;
+pub mod nav;
 pub mod rbf;
 pub mod real;
 pub mod squeeze;
@@ -40,4 +43,5 @@ pub use controller::{
 };
 pub use faults::{FaultCounters, Faults};
 pub use mission::Stage;
+pub use nav::{Fresh, Measurements, NavConfig, NavFlags, NavTelemetry};
 pub use real::Real;

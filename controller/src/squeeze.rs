@@ -249,9 +249,15 @@ mod tests {
         let fe = 30.0;
         let s = regulate(&cfg, &p, &red, &tau_c, fe).unwrap();
         assert!((b * s.tau_pref).norm() < 1e-9, "null space");
-        let tau0 = crate::distribution::distribute(&b, &tau_c, None, &[f64::INFINITY; 7])
-            .unwrap()
-            .torques;
+        let tau0 = crate::distribution::distribute(
+            &b,
+            &tau_c,
+            None,
+            &[f64::NEG_INFINITY; 7],
+            &[f64::INFINITY; 7],
+        )
+        .unwrap()
+        .torques;
         let before = estimate(&p, &red, &tau0, fe).unwrap();
         let after = estimate(&p, &red, &(tau0 + s.tau_pref), fe).unwrap();
         for i in 0..3 {

@@ -14,6 +14,7 @@ use crate::plant::{Environment, PlantConfig};
 use crate::world::actuators::ActuatorConfig;
 use crate::world::force_sensor::ForceSensorConfig;
 use crate::world::gripper::GripperConfig;
+use crate::world::sensors::suite::FlightConfig;
 use crate::world::sensors::{Noise, SensorConfig};
 use crate::world::timing::TimingConfig;
 
@@ -109,6 +110,9 @@ pub struct Scenario {
     /// The grippers' rating (the grasp-load claim).
     #[serde(default)]
     pub gripper: GripperConfig,
+    /// The flight sensor suite and navigation (off: the full-state path above).
+    #[serde(default)]
+    pub flight: FlightConfig,
 }
 
 /// Our default model error: the controller believes the target is 10 % lighter and 10 %
@@ -143,6 +147,7 @@ impl Default for Scenario {
             timing: TimingConfig::default(),
             actuators: ActuatorConfig::default(),
             gripper: GripperConfig::default(),
+            flight: FlightConfig::default(),
         }
     }
 }
@@ -466,6 +471,7 @@ impl Scenario {
         self.timing.validate(self.controller.dt)?;
         self.actuators.validate()?;
         self.gripper.validate()?;
+        self.flight.validate(self.controller.dt)?;
         Ok(())
     }
 

@@ -33,6 +33,9 @@ pub struct ReducedModel<T: Real> {
     pub bc: Vector4<T>,
     /// `B` (4x7): `tauc = B [tau0, tau1..tau6]`.
     pub actuation: SMatrix<T, 4, 7>,
+    /// The Schur factor `K = Mh21 Mh11^-1` (4x2) that eliminated `x0, y0`; `K^T qc'` is
+    /// `Mh11^-1 Mh12 qc'`, the carrier velocity the momentum sets (navigation).
+    pub schur: SMatrix<T, 4, 2>,
     /// The velocity map the model was built from.
     pub map: VelocityMap<T>,
     /// The kinematics of the configuration (reused by the task space).
@@ -54,7 +57,7 @@ pub fn reduced_model<T: Real>(
     let (m, bh) = projected_dynamics(p, &kinematics, &map);
     // tau = [tau0, tau1..tau6] acts on q[2..9].
     let ah: SMatrix<T, 6, 7> = map.g.fixed_rows::<7>(2).transpose();
-    let (mc, bc, actuation) = schur(&m, &bh, &ah)?;
+    let (mc, bc, actuation, k) = schur(&m, &bh, &ah)?;
     Ok(ReducedModel {
         mh: m.matrix(),
         bh,
@@ -62,6 +65,7 @@ pub fn reduced_model<T: Real>(
         mc,
         bc,
         actuation,
+        schur: k,
         map,
         kinematics,
     })
@@ -80,7 +84,7 @@ fn schur<T: Real>(
     m: &BlockMass<T>,
     bh: &Vector6<T>,
     ah: &SMatrix<T, 6, 7>,
-) -> Result<(Matrix4<T>, Vector4<T>, SMatrix<T, 4, 7>), ModelError> {
+) -> Result<(Matrix4<T>, Vector4<T>, SMatrix<T, 4, 7>, SMatrix<T, 4, 2>), ModelError> {
     let det = m.mass * m.mass - T::zero() * T::zero();
     if det == T::zero() {
         return Err(ModelError::Singular);
@@ -89,7 +93,8 @@ fn schur<T: Real>(
     let k = [m.moment[0] * inv, m.moment[1] * inv];
     let mc = m.angle - (k[0] * m.moment[0].transpose() + k[1] * m.moment[1].transpose());
     let bc = bh.fixed_rows::<4>(2) - (k[0] * bh[0] + k[1] * bh[1]);
-    Ok((mc, bc, block(ah, 2, 0)))
+    let k_matrix = SMatrix::<T, 4, 2>::from_columns(&k);
+    Ok((mc, bc, block(ah, 2, 0), k_matrix))
 }
 
 /// A body's velocity rows on the angle coordinates `[th0, th1, th2, th3]` of `qL` (columns

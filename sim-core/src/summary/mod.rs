@@ -486,6 +486,7 @@ mod tests {
             contact,
             grasp: Default::default(),
             clipped: 0,
+            nav: None,
         }
     }
 

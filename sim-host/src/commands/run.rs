@@ -200,7 +200,8 @@ fn fly_streaming(
     let law = scenario.controller.law;
     let path = dir.join("trace.csv");
     let file = File::create(&path).map_err(ResultsError::io(&path))?;
-    let mut trace = TraceWriter::new(BufWriter::new(file)).map_err(ResultsError::io(&path))?;
+    let mut trace = TraceWriter::with_columns(BufWriter::new(file), scenario.flight.enabled)
+        .map_err(ResultsError::io(&path))?;
     let bar = progress(quiet, law_name(law));
     let mut lost: Option<std::io::Error> = None;
     let flight = fly_observed(scenario, endpoint, |k, n, row| {

@@ -315,6 +315,7 @@ mod tests {
                         internal: [20.0 * s, -1.0, 5.0 * s],
                     },
                     clipped: 0,
+                    nav: None,
                 }
             })
             .collect()
