@@ -40,7 +40,7 @@ uint32_t dsr_panic_canary(uint32_t i);
 static union {
     double d;
     uint64_t u;
-    unsigned char bytes[8192];
+    unsigned char bytes[16384];
 } storage;
 
 static char *put_str(char *p, const char *s) {
@@ -69,7 +69,7 @@ static char *put_dec(char *p, uint32_t v) {
 static union {
     double d;
     uint64_t u;
-    unsigned char bytes[8192];
+    unsigned char bytes[16384];
 } node_storage;
 
 static void sink(void *ctx, const uint8_t *bytes, size_t len) {

@@ -31,7 +31,7 @@ static struct {
     dsr_config table; /* the configuration table image (CFE_TBL in a cFS build) */
     union {
         double align;
-        unsigned char bytes[4096];
+        unsigned char bytes[16384];
     } storage;
     dsr_controller_f64 *ctl;
     DSR_APP_HkTlm_t hk;

@@ -23,7 +23,7 @@ class DsrController : public DsrControllerComponentBase {
     void parameterUpdated(U32 key, F64 value, FwOpcodeType opCode, U32 cmdSeq);
 
   private:
-    alignas(8) U8 m_storage[4096];
+    alignas(8) U8 m_storage[16384];
     dsr_config m_params;
     dsr_controller_f64 *m_ctl;
     U32 m_telemetry_every, m_cycles, m_refused;

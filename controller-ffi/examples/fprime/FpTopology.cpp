@@ -131,7 +131,7 @@ int main(int argc, char **argv) {
     }
     std::fclose(f);
 
-    static Topology topology(&table[0]);  // static: the 4 KiB storage is a member
+    static Topology topology(&table[0]);  // static: the 16 KiB storage is a member
     if (!topology.configure(10)) return 1;
     topology.run(cycles);
 
