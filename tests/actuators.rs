@@ -155,10 +155,17 @@ fn a_wheel_too_small_for_the_chains_momentum_refuses_the_start_with_the_bound_st
             note.contains("momentum to absorb 2.") && note.contains("wheel 1.00 N m s"),
             "{note}"
         );
-        // Motors off: nothing commanded, nothing evaluated as a pass.
+        // Motors off: nothing commanded, no mission claim evaluated as a pass. The grasp
+        // claim (a hardware bound, not a mission goal) is judged on what the grippers
+        // carried while the chain drifted: within the rating.
         assert_eq!(ep.peak, [0.0; 7]);
         assert!(rec.rows.iter().all(|r| r.mode == 0));
-        assert!(s.claims.iter().all(|c| c.pass != Some(true)));
+        let (grasp, mission): (Vec<_>, Vec<_>) = s
+            .claims
+            .iter()
+            .partition(|c| c.claim.contains("gripper rating"));
+        assert!(mission.iter().all(|c| c.pass != Some(true)), "{mission:?}");
+        assert!(grasp.iter().all(|c| c.pass == Some(true)), "{grasp:?}");
     }
 }
 
