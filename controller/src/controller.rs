@@ -597,6 +597,9 @@ impl<T: Real> Controller<T> {
     /// wheel cannot absorb the chain's momentum, or the transition the limits allow does
     /// not end before stage 3).
     #[allow(clippy::too_many_arguments)]
+    // Out of line: its temporaries take stack only on the steps that call it (the
+    // step's frame would otherwise hold them on every step; docs/PERFORMANCE.md).
+    #[inline(never)]
     fn start_shape(
         &self,
         reduced: &crate::model::ReducedModel<T>,

@@ -166,6 +166,9 @@ fn right_jacobian<T: Real>(kin: &Kinematics<T>) -> Option<Matrix3<T>> {
 /// The regulator: `tau_pref` for the task's generalized force `tau_c` under the actuation
 /// map `b`, the contact force `fe` and the target at angle `tht`; `None` when a matrix on
 /// the way is singular (the distribution then stays at minimum norm).
+// Out of line: its temporaries take stack only on the steps that call it (the
+// step's frame would otherwise hold them on every step; docs/PERFORMANCE.md).
+#[inline(never)]
 pub fn regulate<T: Real>(
     cfg: &SqueezeConfig<T>,
     p: &Params<T>,

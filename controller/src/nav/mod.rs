@@ -613,6 +613,9 @@ impl<T: Real> Navigator<T> {
     /// one offset-filter row. `kin` is the step's kinematics at the estimate, `x` its
     /// task vector.
     #[allow(clippy::too_many_arguments)]
+    // Out of line: its temporaries take stack only on the steps that call it (the
+    // step's frame would otherwise hold them on every step; docs/PERFORMANCE.md).
+    #[inline(never)]
     pub fn feedback(
         &mut self,
         p: &Params<T>,
