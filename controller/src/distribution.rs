@@ -77,6 +77,9 @@ fn ratio<T: Real>(t: T, lo: T, hi: T) -> T {
 /// wheel near its momentum capacity has a one-sided bound); `None` when `B B^T` is
 /// singular. `tau_pref: None` is the minimum-norm solution (a zero preference, without
 /// the arithmetic on zeros).
+// Out of line: its passes' temporaries take stack on its own frame, not on the step's
+// (docs/PERFORMANCE.md, "Stack").
+#[inline(never)]
 pub fn distribute<T: Real>(
     b: &SMatrix<T, 4, 7>,
     tau_c: &Vector4<T>,

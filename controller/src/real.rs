@@ -11,7 +11,7 @@
 use nalgebra::RealField;
 
 /// A real scalar usable in the model and the controller: `f32` or `f64`.
-pub trait Real: RealField + Copy {
+pub trait Real: RealField + Copy + Default {
     /// `e^self`: for `f64` the `RealField` exponential; for `f32` on bare metal [`expf`]
     /// (`libm`'s `expf`, which `RealField` uses there, bit for bit, with fewer branches),
     /// hosted the `RealField` exponential.

@@ -218,7 +218,7 @@ pub fn close_from_left<T: Real>(
 }
 
 /// Velocity map of the closed chain: `z' = G qL'` and `z'' = G qL'' + bias`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct VelocityMap<T: Real> {
     /// `G = dz/dqL` (12x6); the paper's `Z^T` extended by the target rows.
     pub g: SMatrix<T, 12, 6>,

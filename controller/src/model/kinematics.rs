@@ -23,10 +23,11 @@ pub type PointJacobian<T> = SMatrix<T, 2, 9>;
 pub const TH0: usize = 2;
 
 /// Which arm.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Side {
     /// Links 1-3, joints `th1..th3`, shoulder O1.
+    #[default]
     Left,
     /// Links 4-6, joints `th4..th6`, shoulder O4.
     Right,
@@ -114,7 +115,7 @@ pub fn rotate<T: Real>(a: T, r: &Vector2<T>) -> Vector2<T> {
 /// O0, `pivot[k]` the proximal joint of link k, `pivot[4]` the end of link 3 (the
 /// end-effector). `axis[k] = (cos, sin)` of `angle[k]`: each body's rotation is evaluated
 /// once, here, and every point, Jacobian and bias of the step reuses it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct ArmFrame<T: Real> {
     /// Which arm.
     pub side: Side,
@@ -237,7 +238,7 @@ impl<T: Real> ArmFrame<T> {
 /// Both arms at one configuration with every rotation evaluated once: nine sine-cosine
 /// pairs (the carrier, each arm's mount direction and its three links). The target's
 /// rotation is that of link 3 (the lock), so it needs none of its own.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Kinematics<T: Real> {
     /// Links 1-3.
     pub left: ArmFrame<T>,

@@ -23,5 +23,5 @@ pub use closure::{close_from_left, lock_residual, ChainVector, Elbow, ModelError
 pub use dynamics::{free_floating, FreeFloating};
 pub use kinematics::{RobotVector, Side, TargetVector};
 pub use params::{Link, ParamError, ParamErrorKind, Params};
-pub use reduced::{reduced_model, ReducedModel, Torques};
+pub use reduced::{reduced_model, reduced_model_in, ReducedModel, Torques};
 pub use task::{task_model, task_vector, TaskModel, TaskVector};

@@ -19,7 +19,7 @@ pub type Torques<T> = SMatrix<T, 7, 1>;
 pub type ReducedVector<T> = Vector4<T>;
 
 /// The closed chain's reduced model at one state.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct ReducedModel<T: Real> {
     /// `Mh` (6x6, Eq. 12).
     pub mh: SMatrix<T, 6, 6>,
@@ -49,26 +49,35 @@ pub fn reduced_model<T: Real>(
     q: &RobotVector<T>,
     qd: &RobotVector<T>,
 ) -> Result<ReducedModel<T>, ModelError> {
+    let mut r = ReducedModel::default();
+    reduced_model_in(p, q, qd, &mut r).map(|()| r)
+}
+
+/// [`reduced_model`] built in place, in `out` (the controller's workspace: the 1.1 KB
+/// model is never a temporary on the step's stack). After an error `out` is partly
+/// written and must not be read.
+pub fn reduced_model_in<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+    out: &mut ReducedModel<T>,
+) -> Result<(), ModelError> {
     check_finite(q)?;
     check_finite(qd)?;
     let qld: IndependentVector<T> = segment(qd, 0);
-    let kinematics = Kinematics::new(p, q);
-    let map = velocity_map_of(p, &kinematics, &qld)?;
-    let (m, bh) = projected_dynamics(p, &kinematics, &map);
+    out.kinematics = Kinematics::new(p, q);
+    out.map = velocity_map_of(p, &out.kinematics, &qld)?;
+    let (m, bh) = projected_dynamics(p, &out.kinematics, &out.map);
     // tau = [tau0, tau1..tau6] acts on q[2..9].
-    let ah: SMatrix<T, 6, 7> = map.g.fixed_rows::<7>(2).transpose();
-    let (mc, bc, actuation, k) = schur(&m, &bh, &ah)?;
-    Ok(ReducedModel {
-        mh: m.matrix(),
-        bh,
-        ah,
-        mc,
-        bc,
-        actuation,
-        schur: k,
-        map,
-        kinematics,
-    })
+    out.ah = out.map.g.fixed_rows::<7>(2).transpose();
+    let (mc, bc, actuation, k) = schur(&m, &bh, &out.ah)?;
+    out.mh = m.matrix();
+    out.bh = bh;
+    out.mc = mc;
+    out.bc = bc;
+    out.actuation = actuation;
+    out.schur = k;
+    Ok(())
 }
 
 /// The Schur complement on `x0, y0` (Eq. 13): `Mc = Mh22 - K Mh12`, `bc = bh2 - K bh1`,

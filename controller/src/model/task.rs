@@ -84,7 +84,7 @@ fn jacobian_of<T: Real>(
 }
 
 /// Task-space model at one state.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct TaskModel<T: Real> {
     /// `X`.
     pub x: TaskVector<T>,

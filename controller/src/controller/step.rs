@@ -1,0 +1,513 @@
+//! One control step, in stages that hand on through the workspace (workspace.rs):
+//! prepare (sensors, models, references, the impedance outer loop), act (funnel, law,
+//! distribution, network) and record (commit, navigation feedback, telemetry). Each
+//! stage is out of line, so the step's stack is its deepest stage's, not the sum of all
+//! their temporaries (docs/PERFORMANCE.md, "Stack").
+
+use nalgebra::Vector4;
+
+use super::{ContactTelemetry, Controller, Mode, Output, Sensors, Telemetry};
+use crate::config::{LawKind, MissionMode};
+use crate::contact::{ContactSample, EstimatorFlags};
+use crate::distribution::distribute;
+use crate::faults::Faults;
+use crate::filter::coefficient;
+use crate::funnel::{initial_mu0, performance, transform, Transformed};
+use crate::guidance::{momentum_about_com, transition_time, Shape};
+use crate::impedance::Admittance;
+use crate::law::{pd_force, ppc_error_acceleration};
+use crate::mismatch::Residual;
+use crate::mission::{reference, replan, Reference, Stage, STAGE_3_START};
+use crate::model::{ModelError, RobotVector};
+use crate::nav::Measurements;
+use crate::rbf::{self, INPUTS};
+use crate::real::{c, Real};
+use crate::squeeze;
+
+use super::workspace::{Commanded, Prepared};
+
+impl<T: Real> Controller<T> {
+    /// One control step on the full state (the paper's input: every coordinate and rate).
+    pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
+        self.step_inner(s, false)
+    }
+
+    /// One control step on the flight sensor suite: the navigation estimates the state
+    /// (docs/CONTROLLER.md, "Navigation"), the laws act on the estimate, and the
+    /// navigation takes back the step's model and torques for its next propagation.
+    pub fn step_flight(&mut self, m: &Measurements<T>) -> Output<T> {
+        if !m.t.is_finite() {
+            return self.refuse(Faults::INPUT_NON_FINITE);
+        }
+        if let Some(last) = self.st.last_t {
+            if !(m.t > last) {
+                return self.refuse(Faults::TIME_NOT_MONOTONIC);
+            }
+        }
+        let (q, qd) = self.nav.estimate(m);
+        let s = Sensors {
+            t: m.t,
+            q,
+            qd,
+            fe: m.fe,
+        };
+        let out = self.step_inner(&s, true);
+        if out.status.faults.contains(Faults::REFUSING) {
+            self.nav.no_feedback();
+        }
+        out
+    }
+
+    fn step_inner(&mut self, s: &Sensors<T>, flight: bool) -> Output<T> {
+        if let Err(f) = self.prepare(s) {
+            return self.refuse(f);
+        }
+        if let Err(f) = self.act(s.t) {
+            return self.refuse(f);
+        }
+        self.record(s, flight)
+    }
+
+    /// The sensors checked and filtered, the models built, the contact estimated and the
+    /// references re-planned for it, the start decided, and the impedance outer loop
+    /// advanced (off in stage 1 and while not driving): the errors the laws act on.
+    #[inline(never)]
+    fn prepare(&mut self, s: &Sensors<T>) -> Result<(), Faults> {
+        let input = self.check(s);
+        if !input.is_empty() {
+            return Err(input);
+        }
+        self.st.last_t = Some(s.t);
+        let (q, qd) = self.filtered(s);
+        // Borrowed, not copied: the configuration is read-only during a step.
+        let cfg = &self.cfg;
+        let mission = reference(&cfg.mission, s.t);
+        self.st.stage = mission.stage;
+        let (q, qd) = (RobotVector::from(q), RobotVector::from(qd));
+        self.ws.build(&cfg.model, &q, &qd).map_err(model_fault)?;
+        let task = &self.ws.task;
+
+        // Contact estimate from the measured penetration and force, and the references
+        // re-planned for it (docs/CONTROLLER.md). Committed only with a taken step.
+        let z = T::zero();
+        let depth = cfg.mission.mouth - task.x[2];
+        let mut estimator = self.st.estimator;
+        estimator.update(
+            &cfg.contact,
+            [cfg.mission.stiffness, cfg.mission.bottom],
+            &ContactSample {
+                depth,
+                rate: -task.xd[2],
+                force: s.fe,
+            },
+            cfg.dt,
+        );
+        let estimate = estimator.estimate(&cfg.contact);
+        let mut plan_k = self.st.plan_stiffness;
+        plan_k.update(&cfg.contact, estimate.stiffness, cfg.dt);
+        let replanned = replan(
+            &cfg.mission,
+            &mission,
+            [plan_k.k, plan_k.k_d, plan_k.k_dd],
+            estimate.damping,
+        );
+        let plan = replanned.reference;
+        // The paper's mode uses the reading as it is; the others remove the bias.
+        let fe_used = match cfg.mission.mode {
+            MissionMode::Planned => s.fe,
+            MissionMode::Docking | MissionMode::Pressing => s.fe - estimate.bias,
+        };
+
+        let x: [T; 4] = task.x.into();
+        let x_d: [T; 4] = task.xd.into();
+        let was_active = self.st.mode == Mode::Active;
+        let mut faults = Faults::NONE;
+        let mut enabled_now = false;
+        if self.st.mode == Mode::Standby
+            && ((self.st.initial && cfg.auto_enable) || self.st.enable_requested)
+            && s.t >= cfg.motor_start
+        {
+            self.st.enable_requested = false;
+            match self.start_shape(&qd, &x, &x_d, &plan, s.t) {
+                Some(shape) => {
+                    self.st.shape = shape;
+                    self.st.enabled_at = s.t;
+                    self.st.activations = self.st.activations.saturating_add(1);
+                    self.st.residual = Residual::new();
+                    self.st.set_mode(Mode::Active);
+                    enabled_now = true;
+                }
+                None => {
+                    // Refused: the motors stay off; an Enable may try again.
+                    self.st.initial = false;
+                    faults |= Faults::START_REFUSED;
+                }
+            }
+        }
+        let cfg = &self.cfg;
+        // The shaped start: the plan plus the offset that joins it (guidance.rs).
+        let mut reference = plan;
+        if self.st.shape.active(s.t) {
+            let [d, d_d, d_dd] = self.st.shape.offset(s.t);
+            reference.x = add(&reference.x, &d);
+            reference.xd = add(&reference.xd, &d_d);
+            reference.xdd = add(&reference.xdd, &d_dd);
+        }
+
+        // Impedance outer loop, off in stage 1 and while not driving.
+        let fe = [z, z, fe_used, z];
+        let fd = [z, z, reference.force, z];
+        let mut admittance = self.st.admittance;
+        if was_active && reference.stage != Stage::Stabilize {
+            admittance.update_with(
+                &cfg.impedance,
+                &self.derived.impedance,
+                &sub(&fe, &fd),
+                cfg.dt,
+            );
+        } else {
+            admittance = Admittance::rest();
+        }
+        let xc = add(&reference.x, &admittance.eps);
+        let xc_d = add(&reference.xd, &admittance.eps_d);
+        let xc_dd = add(&reference.xdd, &admittance.eps_dd);
+        let e = sub(&x, &xc);
+        let e_d = sub(&x_d, &xc_d);
+
+        if enabled_now {
+            let (mu0, widened) = initial_mu0(&cfg.funnel, &e);
+            if widened {
+                faults |= Faults::FUNNEL_WIDENED;
+            }
+            self.st.mu0 = mu0;
+        }
+        self.ws.prepared = Prepared {
+            plan,
+            reference,
+            estimator,
+            plan_k,
+            force_target: replanned.force_target,
+            unreachable: replanned.unreachable,
+            fe_used,
+            depth,
+            x,
+            x_d,
+            admittance,
+            xc,
+            xc_dd,
+            e,
+            e_d,
+            faults,
+        };
+        Ok(())
+    }
+
+    /// The funnel, the inner-loop law, the distribution over the actuators (bounded, with
+    /// the squeeze regulator's preference), the mismatch monitor and the network update.
+    #[inline(never)]
+    fn act(&mut self, t: T) -> Result<(), Faults> {
+        let cfg = &self.cfg;
+        let (reduced, task, p) = (&self.ws.reduced, &self.ws.task, &self.ws.prepared);
+        let z = T::zero();
+        let active = self.st.mode == Mode::Active;
+        let elapsed = if active { t - self.st.enabled_at } else { z };
+        let perf = performance(&cfg.funnel, self.st.mu0, elapsed);
+        let f = &cfg.funnel;
+        let tr: [Transformed<T>; 4] = core::array::from_fn(|i| {
+            transform(
+                &perf,
+                f.kappa_lo[i],
+                f.kappa_hi[i],
+                f.edge,
+                f.gain_edge,
+                cfg.ppc.slope[i],
+                p.e[i],
+                p.e_d[i],
+            )
+        });
+        let margin = tr.iter().fold(T::one(), |m, t| m.min(t.margin));
+        let sv: [T; 4] = core::array::from_fn(|i| tr[i].s);
+
+        // The network only where it is used (PPC with the RBF on): its input, activations,
+        // output and update are not evaluated otherwise (PD, or disabled).
+        let use_rbf = cfg.rbf.enabled && cfg.law == LawKind::Ppc;
+        let rho = if use_rbf {
+            let mut y = [z; INPUTS];
+            y[..4].copy_from_slice(&p.e);
+            y[4..8].copy_from_slice(&p.e_d);
+            y[8..12].copy_from_slice(&p.reference.x);
+            y[12..16].copy_from_slice(&p.reference.xd);
+            y[16..].copy_from_slice(&p.reference.xdd);
+            self.ws.phi = rbf::activations_of(&self.derived.basis, &y);
+            rbf::output(&self.st.weights, &self.ws.phi)
+        } else {
+            [z; 4]
+        };
+
+        let mut faults = p.faults;
+        let mut torques = [z; 7];
+        let mut tau_x = [z; 4];
+        let mut saturation = T::one();
+        if active {
+            let mut expected_ppc = [z; 4];
+            tau_x = match cfg.law {
+                LawKind::Ppc => {
+                    let edd = ppc_error_acceleration(&cfg.ppc, &perf, &tr, &p.e, &p.e_d, &rho);
+                    expected_ppc = add(&p.xc_dd, &edd);
+                    let xdd = Vector4::from(expected_ppc);
+                    (task.mass * xdd + task.bias).into()
+                }
+                LawKind::Pd => pd_force(&cfg.pd, &p.e, &p.e_d),
+            };
+            let tau_pd = tau_x;
+            if cfg.force_feedforward {
+                tau_x[2] -= p.fe_used;
+            }
+            let tau_c = task.generalized_force(&Vector4::from(tau_x));
+            // The squeeze regulator's preference (off: the minimum-norm distribution; a
+            // singular step of it leaves the minimum norm too).
+            let squeeze = if cfg.squeeze.enabled {
+                squeeze::regulate(&cfg.squeeze, &cfg.model, reduced, &tau_c, p.fe_used)
+            } else {
+                None
+            };
+            let pref = squeeze.as_ref().map(|s| &s.tau_pref);
+            let hi = cfg.torque_limit;
+            let mut lo = hi.map(|l| -l);
+            let mut hi = hi;
+            let a = &cfg.actuators;
+            if a.wheel_momentum.is_finite() && !a.dumping {
+                // The wheel takes -tau0 dt: within its capacity on either side.
+                let (cap, h) = (a.wheel_momentum, self.st.wheel);
+                hi[0] = hi[0].min(((cap + h) / cfg.dt).max(z));
+                lo[0] = lo[0].max(((h - cap) / cfg.dt).min(z));
+            }
+            let Some(d) = distribute(&reduced.actuation, &tau_c, pref, &lo, &hi) else {
+                return Err(Faults::DISTRIBUTION_SINGULAR);
+            };
+            // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
+            #[allow(clippy::eq_op)]
+            let finite = d.torques.iter().fold(z, |acc, t| acc + (*t - *t)) == z;
+            if !finite {
+                return Err(Faults::OUTPUT_NON_FINITE);
+            }
+            torques = d.torques.into();
+            saturation = d.scale;
+            self.st.wheel -= torques[0] * cfg.dt;
+            if a.mismatch_ratio.is_finite() {
+                // The acceleration this command should give (mismatch.rs), when it was met.
+                let expect = if d.scale < T::one() {
+                    None
+                } else {
+                    match cfg.law {
+                        LawKind::Ppc => Some(expected_ppc),
+                        LawKind::Pd => task
+                            .mass
+                            .cholesky()
+                            .map(|m| m.solve(&(Vector4::from(tau_pd) - task.bias)).into()),
+                    }
+                };
+                let gain =
+                    (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * cfg.dt).min(T::one());
+                let beyond = self.st.residual.update(
+                    &p.x_d,
+                    expect,
+                    &task.mass,
+                    gain,
+                    cfg.dt,
+                    a.mismatch_ratio,
+                    a.mismatch_floor,
+                );
+                if beyond {
+                    faults |= Faults::ACTUATOR_MISMATCH;
+                    // Slower from where the robot is (once per transition).
+                    if !self.st.shape.active(t) {
+                        let xc_plan = add(&p.plan.x, &p.admittance.eps);
+                        let xc_plan_d = add(&p.plan.xd, &p.admittance.eps_d);
+                        self.st.shape = Shape {
+                            e0: sub(&p.x, &xc_plan),
+                            e0_d: sub(&p.x_d, &xc_plan_d),
+                            start: t,
+                            duration: (self.st.shape.duration * c::<T>(2.0))
+                                .max(a.start_time)
+                                .max(c::<T>(0.5)),
+                        };
+                        self.st.enabled_at = t;
+                        self.st.mu0 = initial_mu0(&cfg.funnel, &[z; 4]).0;
+                        self.st.residual = Residual::new();
+                    }
+                }
+            }
+            if tr.iter().any(|t| t.clamped) {
+                faults |= Faults::FUNNEL_EDGE;
+            }
+            // Anti-windup: while the demand is scaled down the sliding variable grows from
+            // what the actuators cannot give, not from model error; the network would learn
+            // the saturation (and feed it back as more demand).
+            if use_rbf && saturation >= T::one() {
+                let w = &mut self.st.weights;
+                self.st.w_norm = rbf::update_with(&self.derived.learning, w, &self.ws.phi, &sv);
+            }
+            self.st.admittance = p.admittance;
+        } else {
+            self.st.admittance = Admittance::rest();
+        }
+        if self.st.mode == Mode::Safe {
+            torques = [z; 7];
+        }
+        self.ws.commanded = Commanded {
+            torques,
+            tau_x,
+            saturation,
+            margin,
+            mu: perf.mu,
+            s: sv,
+            rho,
+            faults,
+        };
+        Ok(())
+    }
+
+    /// The taken step committed (contact estimate, planner), the navigation fed back (on
+    /// the flight input), the telemetry recorded, and the step finished.
+    #[inline(never)]
+    fn record(&mut self, s: &Sensors<T>, flight: bool) -> Output<T> {
+        let cfg = &self.cfg;
+        let (reduced, task) = (&self.ws.reduced, &self.ws.task);
+        let (p, cmd) = (&self.ws.prepared, &self.ws.commanded);
+        let mut faults = cmd.faults;
+        let estimator = &p.estimator;
+        let excited =
+            estimator.contact_steps > 0 && !estimator.flags.contains(EstimatorFlags::NO_EXCITATION);
+        if cfg.mission.mode == MissionMode::Pressing
+            && p.reference.stage == Stage::Dock
+            && excited
+            && p.unreachable
+        {
+            faults |= Faults::FORCE_UNREACHABLE;
+        }
+        self.st.estimator = p.estimator;
+        self.st.plan_stiffness = p.plan_k;
+        if flight {
+            self.nav.feedback(
+                &cfg.model,
+                &reduced.mc,
+                &reduced.bc,
+                &reduced.actuation,
+                &reduced.schur,
+                &reduced.kinematics,
+                &task.x,
+                &task.jacobian.row(2).transpose(),
+                p.fe_used,
+                &cmd.torques,
+            );
+        }
+
+        self.st.telemetry = Telemetry {
+            x: p.x,
+            x_d: p.x_d,
+            x_plan: p.plan.x,
+            xc: p.xc,
+            e: p.e,
+            e_d: p.e_d,
+            mu: cmd.mu,
+            s: cmd.s,
+            w_norm: self.st.w_norm,
+            rho: cmd.rho,
+            fe: s.fe,
+            fd: p.reference.force,
+            tau_x: cmd.tau_x,
+            contact: ContactTelemetry {
+                depth: p.depth,
+                theta: estimator.theta,
+                bias: estimator.bias,
+                std: estimator.std,
+                plan_stiffness: p.plan_k.k,
+                force_target: p.force_target,
+                flags: estimator.flags.0,
+            },
+        };
+        let (torques, margin, saturation) = (cmd.torques, cmd.margin, cmd.saturation);
+        self.finish(torques, faults, margin, saturation)
+    }
+
+    /// The measurements after the configured filters (docs/CONTROLLER.md "Measurement
+    /// noise"); the frame as measured when both are off.
+    fn filtered(&mut self, s: &Sensors<T>) -> ([T; 9], [T; 9]) {
+        let f = &self.cfg.filter;
+        let dt = self.st.filtered_t.map_or(self.cfg.dt, |t| s.t - t);
+        self.st.filtered_t = Some(s.t);
+        let q = match coefficient(f.angle_bandwidth, self.cfg.dt) {
+            Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, &s.qd),
+            None => s.q,
+        };
+        let qd = match coefficient(f.rate_bandwidth, self.cfg.dt) {
+            Some(a) => self.st.rate_filter.update(a, &s.qd),
+            None => s.qd,
+        };
+        (q, qd)
+    }
+
+    /// The start transition at enable (guidance.rs); `None`: the start is refused (the
+    /// wheel cannot absorb the chain's momentum, or the transition the limits allow does
+    /// not end before stage 3).
+    // Out of line: its temporaries take stack only on the steps that call it (the
+    // step's frame would otherwise hold them on every step; docs/PERFORMANCE.md).
+    #[inline(never)]
+    fn start_shape(
+        &self,
+        qd: &RobotVector<T>,
+        x: &[T; 4],
+        x_d: &[T; 4],
+        plan: &Reference<T>,
+        t: T,
+    ) -> Option<Shape<T>> {
+        let (reduced, task) = (&self.ws.reduced, &self.ws.task);
+        let a = &self.cfg.actuators;
+        let bounded_wheel = a.wheel_momentum.is_finite() && !a.dumping;
+        if !a.shaped_start && !bounded_wheel {
+            return Some(Shape::none());
+        }
+        let momentum = momentum_about_com(reduced, qd);
+        if bounded_wheel && !(momentum.abs() <= a.wheel_momentum) {
+            return None;
+        }
+        if !a.shaped_start {
+            return Some(Shape::none());
+        }
+        let e0 = sub(x, &plan.x);
+        let e0_d = sub(x_d, &plan.xd);
+        let duration = transition_time(
+            reduced,
+            task,
+            &e0,
+            &e0_d,
+            if a.dumping { T::zero() } else { momentum },
+            &self.cfg.torque_limit,
+            a.start_authority,
+            a.start_time,
+        )?;
+        // It must end before stage 3 (contact): the stages' windows are the paper's.
+        (t + duration <= c::<T>(STAGE_3_START)).then_some(Shape {
+            e0,
+            e0_d,
+            start: t,
+            duration,
+        })
+    }
+}
+
+/// The fault a model error raises.
+fn model_fault(e: ModelError) -> Faults {
+    match e {
+        ModelError::NonFinite => Faults::INPUT_NON_FINITE,
+        _ => Faults::MODEL_SINGULAR,
+    }
+}
+
+fn add<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
+    core::array::from_fn(|i| a[i] + b[i])
+}
+fn sub<T: Real>(a: &[T; 4], b: &[T; 4]) -> [T; 4] {
+    core::array::from_fn(|i| a[i] - b[i])
+}
