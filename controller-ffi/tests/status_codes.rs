@@ -8,11 +8,14 @@ use core::ptr::{null, null_mut};
 use controller_ffi::*;
 
 /// 8-aligned caller storage.
+/// Room for either precision's controller (as the C programs and examples give it).
+const STORAGE_BYTES: usize = 16384;
+
 #[repr(C, align(8))]
-struct Storage([u8; 8192]);
+struct Storage([u8; STORAGE_BYTES]);
 
 fn storage() -> Box<Storage> {
-    Box::new(Storage([0; 8192]))
+    Box::new(Storage([0; STORAGE_BYTES]))
 }
 
 fn config() -> dsr_config {
@@ -110,15 +113,15 @@ fn null_pointers() {
     let p: *mut c_void = s.0.as_mut_ptr().cast();
     unsafe {
         assert_eq!(
-            dsr_init_f64(null_mut(), 8192, &cfg, null_mut(), &mut c),
+            dsr_init_f64(null_mut(), STORAGE_BYTES, &cfg, null_mut(), &mut c),
             DSR_E_NULL
         );
         assert_eq!(
-            dsr_init_f64(p, 8192, null(), null_mut(), &mut c),
+            dsr_init_f64(p, STORAGE_BYTES, null(), null_mut(), &mut c),
             DSR_E_NULL
         );
         assert_eq!(
-            dsr_init_f64(p, 8192, &cfg, null_mut(), null_mut()),
+            dsr_init_f64(p, STORAGE_BYTES, &cfg, null_mut(), null_mut()),
             DSR_E_NULL
         );
         let c = init(&mut s, &cfg);
@@ -170,7 +173,7 @@ fn storage_too_small() {
     let mut s = storage();
     let mut c = null_mut();
     let n = dsr_storage_size_f64();
-    assert!(n <= 8192 && dsr_storage_align_f64() <= 8);
+    assert!(n <= STORAGE_BYTES && dsr_storage_align_f64() <= 8);
     let st = unsafe {
         dsr_init_f64(
             s.0.as_mut_ptr().cast(),
@@ -211,7 +214,7 @@ fn invalid_config_names_the_field() {
     assert_eq!(unsafe { dsr_config_set(&mut cfg, 0x0400, 0.001) }, DSR_OK);
     let mut e = err();
     let mut c = null_mut();
-    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), 8192, &cfg, &mut e, &mut c) };
+    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), STORAGE_BYTES, &cfg, &mut e, &mut c) };
     assert_eq!(st, DSR_E_INVALID_CONFIG);
     assert_eq!(e.reason, DSR_CONFIG_REASON_INCONSISTENT);
     assert_eq!(field(&e), "funnel.mu0");
@@ -223,7 +226,7 @@ fn invalid_config_names_the_field() {
         value: 0.0,
     };
     cfg.count = 1;
-    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), 8192, &cfg, &mut e, &mut c) };
+    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), STORAGE_BYTES, &cfg, &mut e, &mut c) };
     assert_eq!(st, DSR_E_INVALID_CONFIG);
     assert_eq!(e.reason, DSR_CONFIG_REASON_NON_POSITIVE);
     assert_eq!(field(&e), "dt");
@@ -246,7 +249,7 @@ fn unknown_key() {
     cfg.count = 1;
     let mut s = storage();
     let (mut e, mut c) = (err(), null_mut());
-    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), 8192, &cfg, &mut e, &mut c) };
+    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), STORAGE_BYTES, &cfg, &mut e, &mut c) };
     assert_eq!(st, DSR_E_UNKNOWN_KEY);
     assert_eq!((e.key, e.reason), (0x7FFF, DSR_CONFIG_REASON_UNKNOWN_KEY));
 }
@@ -336,7 +339,7 @@ fn invalid_argument() {
     let mut cfg = config();
     cfg.count = DSR_CONFIG_MAX_ENTRIES + 1;
     let (mut e, mut h) = (err(), null_mut());
-    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), 8192, &cfg, &mut e, &mut h) };
+    let st = unsafe { dsr_init_f64(s.0.as_mut_ptr().cast(), STORAGE_BYTES, &cfg, &mut e, &mut h) };
     assert_eq!(st, DSR_E_INVALID_ARGUMENT);
 }
 
@@ -367,7 +370,15 @@ fn struct_size() {
 fn f32_variant_steps_and_refuses_nan() {
     let mut s = storage();
     let mut c = null_mut();
-    let st = unsafe { dsr_init_f32(s.0.as_mut_ptr().cast(), 8192, &config(), null_mut(), &mut c) };
+    let st = unsafe {
+        dsr_init_f32(
+            s.0.as_mut_ptr().cast(),
+            STORAGE_BYTES,
+            &config(),
+            null_mut(),
+            &mut c,
+        )
+    };
     assert_eq!(st, DSR_OK);
     let x = sensors(1.6);
     let mut s32 = dsr_sensors_f32 {
