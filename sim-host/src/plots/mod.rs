@@ -11,7 +11,8 @@
 //!
 //! Rooms: the data of the runs and the entry points here; [`panels`] (a panel, its range
 //! and legend), [`render`] (drawing and PNG encoding), [`paper`] (the paper's figures),
-//! [`contact`] (the unknown-jack contact figure). The campaign's figures
+//! [`contact`] (the unknown-jack contact figure), [`grasp`] (the grasp loads), [`navigation`]
+//! (the estimate against the truth, when the flight sensor suite flies). The campaign's figures
 //! (`campaign::figures`) use the same rendering.
 
 use std::fmt;
@@ -25,6 +26,7 @@ use sim_core::trace::TraceRow;
 
 mod contact;
 mod grasp;
+mod navigation;
 mod panels;
 mod paper;
 mod render;
@@ -47,6 +49,10 @@ pub const FILES: [&str; 5] = [
     "fig5_errors.png",
     "fig6_grasp.png",
 ];
+
+/// Written beside [`FILES`] when the run flew the flight sensor suite (its rows carry the
+/// navigation's telemetry).
+pub const NAV_FILE: &str = "fig7_navigation.png";
 
 /// The family name the embedded font is registered under.
 const FONT: &str = "sans-serif";
@@ -109,7 +115,8 @@ pub(crate) fn draw_err<E: fmt::Display>(e: E) -> PlotError {
 }
 
 /// Writes fig2_task.png, fig3_joints.png, fig4_force_torques.png, fig5_errors.png and
-/// fig6_grasp.png into `dir` (created if missing) and returns their paths. `kappa` =
+/// fig6_grasp.png (and [`NAV_FILE`] when the primary run flew the flight sensor suite)
+/// into `dir` (created if missing) and returns their paths. `kappa` =
 /// (kappa_lo, kappa_hi) funnel bound factors per component; `rating` the grippers' force
 /// and moment rating (N, N m).
 pub fn write_figures(
@@ -122,7 +129,7 @@ pub fn write_figures(
     ensure_font()?;
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.to_path_buf(), e))?;
     let runs = Runs::new(primary, secondary);
-    let paths: Vec<PathBuf> = FILES.iter().map(|f| dir.join(f)).collect();
+    let mut paths: Vec<PathBuf> = FILES.iter().map(|f| dir.join(f)).collect();
     render(
         &paths[0],
         "Fig. 2  Task space: carrier attitude and plug pose vs planned trajectory Xd (angles in deg)",
@@ -146,6 +153,15 @@ pub fn write_figures(
         "Fig. 6  Grasp loads: internal force and moment, each gripper's load against its rating",
         |a| grasp::fig6(a, &runs, rating),
     )?;
+    if navigation::flown(primary.rows) {
+        let path = dir.join(NAV_FILE);
+        render(
+            &path,
+            "Fig. 7  Navigation: the estimate against the plant's truth (flight sensor suite)",
+            |a| navigation::fig7(a, &runs),
+        )?;
+        paths.push(path);
+    }
     Ok(paths)
 }
 
@@ -374,7 +390,11 @@ mod tests {
             (30.0, 8.0),
         )
         .unwrap();
-        assert_eq!(paths.len(), FILES.len());
+        assert_eq!(
+            paths.len(),
+            FILES.len(),
+            "no navigation figure without the suite"
+        );
         for (p, name) in paths.iter().zip(FILES) {
             assert!(p.ends_with(name));
             let rgb = check_png(p);
@@ -384,6 +404,61 @@ mod tests {
             let body = ink(&rgb, 44, HEIGHT);
             assert!(body > 50_000, "{name}: body has {body} dark pixels");
         }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_navigation_figure_is_drawn_when_the_suite_flies() {
+        let nav = controller::Controller::<f64>::new(controller::Config::paper())
+            .unwrap()
+            .navigation();
+        let with_nav = |rows: Vec<TraceRow>| -> Vec<TraceRow> {
+            rows.into_iter()
+                .enumerate()
+                .map(|(k, mut r)| {
+                    let mut estimate = nav;
+                    estimate.attitude[0] = r.q[2] + 1e-5 * (k as f64 * 0.01).sin();
+                    estimate.attitude_std[0] = 2e-5;
+                    estimate.gyro_bias = 1e-5;
+                    for j in 0..6 {
+                        estimate.joints[j] = r.q[3 + j] + 3e-6 * (j as f64 + 1.0);
+                    }
+                    let mut x = r.x;
+                    x[1] += 2e-4;
+                    r.nav = Some(sim_core::trace::NavRow {
+                        estimate,
+                        x,
+                        gyro_bias: 1.2e-5,
+                        offsets: [0.0; 6],
+                        cm_velocity: [0.0; 2],
+                    });
+                    r
+                })
+                .collect()
+        };
+        let a = with_nav(synthetic(2000, 0.0));
+        let b = with_nav(synthetic(2000, 0.7));
+        let dir = unique_dir("nav");
+        let paths = write_figures(
+            &dir,
+            &Series {
+                label: "PPC",
+                rows: &a,
+            },
+            Some(&Series {
+                label: "PD",
+                rows: &b,
+            }),
+            ([1.0; 4], [1.0; 4]),
+            (30.0, 8.0),
+        )
+        .unwrap();
+        assert_eq!(paths.len(), FILES.len() + 1);
+        let last = paths.last().unwrap();
+        assert!(last.ends_with(NAV_FILE));
+        let rgb = check_png(last);
+        let body = ink(&rgb, 44, HEIGHT);
+        assert!(body > 20_000, "{NAV_FILE}: body has {body} dark pixels");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
