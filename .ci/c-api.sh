@@ -68,13 +68,16 @@ echo "== 3. Cortex-M4F: the static library for thumbv7em-none-eabihf, a C main, 
 # Built with the no-panic proof (the panic handler calls an undefined symbol; fat LTO so
 # the optimiser sees through the crates): the C program, which calls every function of the
 # API, links only if no panic path is reachable from it.
+# The three libraries (proof, detection, fatal hook) differ only in controller-ffi's
+# features: one target directory builds core and the dependencies once, and each library is
+# linked right after its own build (the next one replaces it).
 m4f_build() { # m4f_build DIR FEATURES
   CARGO_TARGET_DIR=$1 RUSTC=/usr/bin/rustc CARGO_PROFILE_RELEASE_LTO=fat CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 \
     /usr/bin/cargo build -q --release -p controller-ffi --lib --features "$2" --target thumbv7em-none-eabihf \
     -Zbuild-std=core,compiler_builtins -Zbuild-std-features=compiler-builtins-mem
 }
-m4f_build target/embedded-proof no-panic-proof
-m4f_lib="$PWD/target/embedded-proof/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
+m4f_build target/embedded-c no-panic-proof
+m4f_lib="$PWD/target/embedded-c/thumbv7em-none-eabihf/release/libcontroller_ffi.a"
 if make -s -C controller-ffi/c M4F_LIB="$m4f_lib" BUILD="$PWD/$out/m4f" m4f 2>"$out/m4f-link.log"; then
   echo "PROVEN: the M4F C program links with the no-panic-proof library (f64, f32): no reachable panic path"
 else
@@ -83,8 +86,8 @@ else
   exit 1
 fi
 echo "-- proof self-test: a reachable panic (dsr_panic_canary) must fail the link"
-m4f_build target/embedded-detect no-panic-proof,prove-panic-detection
-if make -s -C controller-ffi/c M4F_LIB="$PWD/target/embedded-detect/thumbv7em-none-eabihf/release/libcontroller_ffi.a" \
+m4f_build target/embedded-c no-panic-proof,prove-panic-detection
+if make -s -C controller-ffi/c M4F_LIB="$PWD/target/embedded-c/thumbv7em-none-eabihf/release/libcontroller_ffi.a" \
   BUILD="$PWD/$out/m4f-detect" M4F_DEFS=-DPROVE_PANIC_DETECTION "$PWD/$out/m4f-detect/m4f-f32.elf" 2>"$out/detect.log"; then
   echo "FAIL: the link with a deliberate panic succeeded: the proof proves nothing"
   status=1
@@ -100,8 +103,8 @@ qemu() { # qemu ELF [SECONDS]: runs it on the emulated M4F (the semihosting cons
     -serial null -semihosting-config enable=on,target=native -kernel "$1"
 }
 echo "-- fatal-error hook: a reachable panic (dsr_panic_canary, no proof) calls the application's dsr_fatal_error"
-m4f_build target/embedded-fatal prove-panic-detection
-make -s -C controller-ffi/c M4F_LIB="$PWD/target/embedded-fatal/thumbv7em-none-eabihf/release/libcontroller_ffi.a" \
+m4f_build target/embedded-c prove-panic-detection
+make -s -C controller-ffi/c M4F_LIB="$PWD/target/embedded-c/thumbv7em-none-eabihf/release/libcontroller_ffi.a" \
   BUILD="$PWD/$out/fatal" m4f-fatal
 if hook_out=$(qemu "$out/fatal/m4f-fatal-hook.elf" 60 2>&1) && grep -q "FATAL HOOK called: controller-ffi/src/panic.rs:[0-9]" <<<"$hook_out"; then
   echo "OK: $(grep "FATAL HOOK" <<<"$hook_out")"

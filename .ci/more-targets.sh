@@ -81,21 +81,6 @@ for t in "${targets[@]}"; do
     status=1
   fi
 done
-for t in "${targets[@]}"; do
-  case $t in sparc-*|aarch64-*) ;; *) continue ;; esac
-  echo "-- proof self-test ($t): a reachable panic (dsr_panic_canary) must fail the link"
-  build "$t" target/cross-detect no-panic-proof,prove-panic-detection
-  if link "$t" "target/cross-detect/$t/release/libcontroller_ffi.a" "$out/$t-detect.elf" dsr_panic_canary 2>"$out/$t-detect.log"; then
-    echo "FAIL ($t): the link with a deliberate panic succeeded: the proof proves nothing"
-    status=1
-  elif grep -q "dsr_panic_is_unreachable" "$out/$t-detect.log"; then
-    echo "OK ($t): link refused: $(grep -m1 -o "undefined [a-z]*[: ]*.dsr_panic_is_unreachable" "$out/$t-detect.log")"
-  else
-    cat "$out/$t-detect.log"
-    echo "FAIL ($t): the detection link failed for another reason"
-    status=1
-  fi
-done
 # Runs where QEMU has a machine: the replay of the recorded mission windows (the M4F's C
 # main, controller-ffi/c/m4f/main.c, with the board's start-up, controller-ffi/c/bare/)
 # linked with the proof library above (so the program, too, has no reachable panic), on
@@ -150,6 +135,23 @@ for t in "${targets[@]}"; do
       status=1
     fi
   done
+done
+# The proof's self-test, after the replays: its library (with a reachable canary) is built
+# into the same target directory, replacing the proof library the replays linked.
+for t in "${targets[@]}"; do
+  case $t in sparc-*|aarch64-*) ;; *) continue ;; esac
+  echo "-- proof self-test ($t): a reachable panic (dsr_panic_canary) must fail the link"
+  build "$t" target/cross no-panic-proof,prove-panic-detection
+  if link "$t" "target/cross/$t/release/libcontroller_ffi.a" "$out/$t-detect.elf" dsr_panic_canary 2>"$out/$t-detect.log"; then
+    echo "FAIL ($t): the link with a deliberate panic succeeded: the proof proves nothing"
+    status=1
+  elif grep -q "dsr_panic_is_unreachable" "$out/$t-detect.log"; then
+    echo "OK ($t): link refused: $(grep -m1 -o "undefined [a-z]*[: ]*.dsr_panic_is_unreachable" "$out/$t-detect.log")"
+  else
+    cat "$out/$t-detect.log"
+    echo "FAIL ($t): the detection link failed for another reason"
+    status=1
+  fi
 done
 echo "more targets CI: ${SECONDS}s, status $status"
 exit $status

@@ -24,6 +24,12 @@ BUDGETS = {
     "m7-f64": {"instructions": 24_000, "stack_bytes": 4_096},
 }
 
+# Categories of the flight input (`step_flight`: the navigation, then the laws), issue 18.
+# Their worst is reported apart, against the same budgets: the stack fails CI as for every
+# step; instructions and cycles are an open acceptance point of issue 18 (measured and
+# reported, docs/PERFORMANCE.md), so over budget they warn instead of failing.
+FLIGHT_INPUT = {"flight"}
+
 CORE = {"m4f": ("cortex-m4", "mps2-an386", 168e6), "m7": ("cortex-m7", "mps2-an500", 480e6)}
 
 
@@ -91,7 +97,8 @@ def main():
                 own = profile(out, f"{b}-{law}")
                 law_cpi[law] = own["cpi"] if own else cpi
             lw = entry["laws"].setdefault(law, {"categories": {}, "worst_instructions": 0,
-                                                "peak_stack_bytes": 0})
+                                                "peak_stack_bytes": 0,
+                                                "flight_input_worst_instructions": None})
             lw["cycles_per_instruction"] = law_cpi[law]
             cpi_law = law_cpi[law]
             c = {"n": int(m.group(3)), "min": int(m.group(4)), "median": int(m.group(5)),
@@ -101,8 +108,12 @@ def main():
                 c["cycles_max_low"] = round(c["max"] * cpi_law["low"])
                 c["cycles_max_high"] = round(c["max"] * cpi_law["high"])
             lw["categories"][cat] = c
-            lw["worst_instructions"] = max(lw["worst_instructions"], c["max"])
             lw["peak_stack_bytes"] = max(lw["peak_stack_bytes"], c["stack_bytes"])
+            if cat in FLIGHT_INPUT:
+                lw["flight_input_worst_instructions"] = max(
+                    lw["flight_input_worst_instructions"] or 0, c["max"])
+            else:
+                lw["worst_instructions"] = max(lw["worst_instructions"], c["max"])
         for law, lw in entry["laws"].items():
             w = lw["worst_instructions"]
             cpi_law = lw["cycles_per_instruction"]
@@ -112,6 +123,12 @@ def main():
                 lw["share_of_period"] = {"low": lo / hz / 1e-3, "high": hi / hz / 1e-3}
             else:
                 lw["estimated_cycles"] = "not evaluated"
+            f = lw["flight_input_worst_instructions"]
+            if cpi_law and f is not None:
+                lw["flight_input_estimated_cycles"] = {"low": round(f * cpi_law["low"]),
+                                                       "high": round(f * cpi_law["high"])}
+            else:
+                lw["flight_input_estimated_cycles"] = "not evaluated"
         if not entry["laws"]:
             ok = False
         summary["builds"][b] = entry
@@ -123,6 +140,10 @@ def main():
         for law, lw in e["laws"].items():
             print(f"  {b:8s} {law:3s} worst {lw['worst_instructions']:>9,} instructions, "
                   f"cycles {lw['estimated_cycles']}, stack {lw['peak_stack_bytes']} B")
+            f = lw["flight_input_worst_instructions"]
+            if f is not None:
+                print(f"  {b:8s} {law:3s} flight input (navigation) worst {f:>9,} instructions, "
+                      f"cycles {lw['flight_input_estimated_cycles']}")
     for b, budget in BUDGETS.items():
         e = summary["builds"].get(b)
         if not e:
@@ -132,12 +153,19 @@ def main():
                       ("stack_bytes", lw["peak_stack_bytes"], True)]
             if isinstance(lw["estimated_cycles"], dict):
                 checks.append(("cycles_high", lw["estimated_cycles"]["high"], False))
-            for what, value, hard in checks:
+            f = lw["flight_input_worst_instructions"]
+            if f is not None:
+                checks.append(("instructions", f, False, "flight input "))
+                if isinstance(lw["flight_input_estimated_cycles"], dict):
+                    checks.append(("cycles_high", lw["flight_input_estimated_cycles"]["high"],
+                                   False, "flight input "))
+            for what, value, hard, *label in checks:
                 if what not in budget:
                     continue
                 within = value <= budget[what]
                 verdict = "within" if within else ("OVER (FAIL)" if hard else "OVER (warning)")
-                print(f"  budget {b} {law} {what}: {value:,} <= {budget[what]:,}: {verdict}")
+                name = label[0] if label else ""
+                print(f"  budget {b} {law} {name}{what}: {value:,} <= {budget[what]:,}: {verdict}")
                 if hard and not within:
                     ok = False
     sys.exit(0 if ok else 1)

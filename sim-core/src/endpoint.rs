@@ -69,9 +69,7 @@ impl Endpoint for InProcess {
     }
 
     fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
-        self.0
-            .set_navigation(*nav)
-            .map_err(|e| LinkError::Navigation(e.to_string()))
+        self.0.set_navigation(*nav).map_err(LinkError::Navigation)
     }
 }
 

@@ -47,7 +47,7 @@ pub enum LinkError {
     /// The flight sensor suite over an endpoint that does not carry its frame yet.
     NoFlightFrame,
     /// The controller refused the navigation's tuning.
-    Navigation(String),
+    Navigation(controller::nav::NavConfigError),
     /// A link that is not a byte stream where one is needed.
     NotAStream {
         /// The link asked for.
@@ -201,7 +201,7 @@ impl fmt::Display for LinkError {
             LinkError::NoFlightFrame => f.write_str(
                 "the flight sensor suite (`flight.enabled`) runs in process only: this link carries the full-state frame",
             ),
-            LinkError::Navigation(e) => write!(f, "navigation tuning refused: {e}"),
+            LinkError::Navigation(e) => write!(f, "{e}"),
             LinkError::NeedsLink => {
                 f.write_str("--inject, --record-link and --paced need a --link other than inproc")
             }
@@ -307,6 +307,7 @@ impl std::error::Error for LinkError {
             | LinkError::Io { source, .. } => Some(source),
             LinkError::Encode(e) => Some(e),
             LinkError::Capture(e) => Some(e),
+            LinkError::Navigation(e) => Some(e),
             _ => None,
         }
     }

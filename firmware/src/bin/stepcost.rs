@@ -22,13 +22,18 @@
 //!   mismatch observer; the shaped start off, which these limits would refuse) with the
 //!   limits at 0.05 N m, so that every step runs all three redistribution passes;
 //! - `fault`: NaN / infinite / out-of-range inputs, time going backwards or standing
-//!   still, 50 refusals in a row latching Safe, then valid inputs while Safe.
+//!   still, 50 refusals in a row latching Safe, then valid inputs while Safe;
+//! - `flight`: `Controller::step_flight` (the navigation, then the laws on its estimate)
+//!   in the flight configuration with the squeeze regulator on, over the first window:
+//!   the sensor suite's frames made from the recorded state at its nominal rates (gyro,
+//!   encoders and force every step, the star tracker at 10 Hz with 100 ms latency, the
+//!   camera at 20 Hz with 50 ms latency: every 100th step has every sample fresh).
 #![no_std]
 #![no_main]
 
 use controller::model::closure::{close_from_left, Elbow};
-use controller::model::{Params, RobotVector};
-use controller::{Config, Controller, Faults, LawKind, Mode, Output, Sensors};
+use controller::model::{task_vector, Params, RobotVector};
+use controller::{Config, Controller, Faults, Fresh, LawKind, Measurements, Mode, Output, Sensors};
 use cortex_m_rt::entry;
 use firmware::stack::{self, Usage};
 use firmware::{clock, exit, Scalar, INSTRUCTIONS_PER_TICK, SCALAR};
@@ -132,9 +137,21 @@ struct Measured {
     stack: Usage,
 }
 
+/// The input of one measured step: the full state, or the flight sensor suite's frame.
+#[derive(Clone, Copy)]
+enum Input<'a> {
+    Full(&'a Sensors<S>),
+    Flight(&'a Measurements<S>),
+}
+
+/// One full-state step, measured.
+fn measured_step(c: &mut Controller<S>, s: &Sensors<S>, overhead: u32) -> Measured {
+    measured(c, Input::Full(s), overhead)
+}
+
 /// Runs one step with the stack painted below this frame and SysTick read around it.
 #[inline(never)]
-fn measured_step(c: &mut Controller<S>, s: &Sensors<S>, overhead: u32) -> Measured {
+fn measured(c: &mut Controller<S>, input: Input<'_>, overhead: u32) -> Measured {
     // Each law's steps open with a marker of their own (the profile's tables per law).
     let begin: extern "C" fn() = match c.config().law {
         LawKind::Pd => firmware::stepcost_profile_begin_pd,
@@ -142,11 +159,14 @@ fn measured_step(c: &mut Controller<S>, s: &Sensors<S>, overhead: u32) -> Measur
     };
     let sp = stack::sp();
     let painted = stack::paint(sp);
-    let s = core::hint::black_box(s);
+    let input = core::hint::black_box(input);
     core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
     let t0 = clock::ticks();
     begin();
-    let out = c.step(s);
+    let out = match input {
+        Input::Full(s) => c.step(s),
+        Input::Flight(m) => c.step_flight(m),
+    };
     firmware::stepcost_profile_end();
     let t1 = clock::ticks();
     core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
@@ -252,6 +272,42 @@ fn replayed(name: &'static str, cfg: Config<S>, w: usize, overhead: u32) -> Cate
         }
     }
     cat
+}
+
+/// Star tracker and camera latencies (steps) and periods (steps) of the nominal suite
+/// (`NavConfig::nominal`, docs/MODEL.md "Flight sensor suite").
+const STAR: (usize, usize) = (100, 100);
+const CAMERA: (usize, usize) = (50, 50);
+
+/// The flight sensor suite's frame at step `i` of a window (recorded step `j`, time
+/// `t`): gyro, encoders and force as recorded; the star tracker's and the camera's samples
+/// those of their latency before (the window's first step at its start), fresh at their
+/// rates. Noise-free: the filter's work per step does not depend on the values.
+fn suite(i: usize, j: usize, t: S, p: &Params<S>) -> Option<Measurements<S>> {
+    let now = recorded(j, t)?;
+    let first = j.saturating_sub(i);
+    let star = recorded(first + i.saturating_sub(STAR.0), t)?;
+    let seen = recorded(first + i.saturating_sub(CAMERA.0), t)?;
+    let x = task_vector(p, &RobotVector::from(seen.q));
+    let mut fresh = Fresh(Fresh::GYRO.0 | Fresh::FORCE.0);
+    for e in 0..6 {
+        fresh.0 |= Fresh::encoder(e).0;
+    }
+    if i % STAR.1 == 0 {
+        fresh.0 |= Fresh::STAR.0;
+    }
+    if i % CAMERA.1 == 0 {
+        fresh.0 |= Fresh::CAMERA.0;
+    }
+    Some(Measurements {
+        t,
+        gyro: now.qd[2],
+        star: star.q[2],
+        encoders: [now.q[3], now.q[4], now.q[5], now.q[6], now.q[7], now.q[8]],
+        camera: [x[1], x[2], x[3]],
+        fe: now.fe,
+        fresh,
+    })
 }
 
 /// Runs every category for one law; returns the largest step cost seen.
@@ -394,6 +450,25 @@ fn run_law(law: LawKind, name: &'static str, overhead: u32, ok: &mut bool) -> u3
         }
     }
     finish(&dist, &mut worst, ok);
+
+    // The flight input: the navigation, then the laws, in the flight configuration with
+    // the squeeze regulator on (the most every step does).
+    let mut cfg = Config::<S>::flight();
+    cfg.law = law;
+    cfg.squeeze.enabled = true;
+    let p = Params::<S>::paper();
+    let mut nav = Category::new("flight");
+    if let Ok(mut c) = Controller::new(cfg) {
+        for (i, (j, t)) in window(0).enumerate() {
+            if let Some(m) = suite(i, j, t, &p) {
+                let m = measured(&mut c, Input::Flight(&m), overhead);
+                if m.out.status.mode == Mode::Active {
+                    nav.push(&m);
+                }
+            }
+        }
+    }
+    finish(&nav, &mut worst, ok);
 
     // Faults: refused inputs of every kind, then refusals up to the Safe latch, then valid
     // inputs while latched Safe.
