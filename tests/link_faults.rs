@@ -278,3 +278,82 @@ fn a_loss_longer_than_the_step_jump_bound_ends_the_session_and_the_node_refuses_
     // A refusal is final: each refused step was sent once, not retransmitted.
     assert_eq!(s.nacks, s.steps - 3100);
 }
+
+/// A node built with another dictionary: it answers Hello with a HelloAck carrying its
+/// own hash. The host refuses it and names both hashes.
+#[test]
+fn a_node_with_another_dictionary_is_refused_with_both_hashes() {
+    use hil_protocol::{Decoder, Encoder, Hello, Message, Role, MAX_WIRE_FRAME_LEN};
+    use sim_core::link::inject::Injector;
+    use sim_core::link::Transport;
+    use std::time::Duration;
+
+    struct Foreign {
+        dec: Decoder,
+        enc: Encoder,
+        outbox: Vec<u8>,
+        hash: u32,
+    }
+    impl Transport for Foreign {
+        fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+            let hellos = self
+                .dec
+                .push(bytes)
+                .filter_map(|f| match f.map(|f| f.message) {
+                    Ok(Message::Hello(h)) => Some(h),
+                    _ => None,
+                })
+                .count();
+            for _ in 0..hellos {
+                let ack = Message::HelloAck(Hello {
+                    protocol_version: hil_protocol::PROTOCOL_VERSION,
+                    role: Role::Controller,
+                    capabilities: u32::MAX,
+                    build_id: 0,
+                    dictionary: Some(self.hash),
+                });
+                let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
+                let n = self.enc.encode(&ack, &mut buf).unwrap();
+                self.outbox.extend_from_slice(&buf[..n]);
+            }
+            Ok(())
+        }
+        fn recv(&mut self, _: Duration, buf: &mut Vec<u8>) -> Result<(), LinkError> {
+            buf.append(&mut self.outbox);
+            Ok(())
+        }
+        fn asynchronous(&self) -> bool {
+            false
+        }
+    }
+
+    let ours = hil_protocol::DICTIONARY_HASH;
+    let theirs = ours.rotate_left(8) ^ 1;
+    let (settings, faults) = link::parse_inject(None, &LinkSpec::Loopback, false).unwrap();
+    let foreign = Foreign {
+        dec: Decoder::new(),
+        enc: Encoder::new(),
+        outbox: Vec::new(),
+        hash: theirs,
+    };
+    let mut l = link::HostLink::new(
+        "foreign",
+        foreign,
+        settings,
+        false,
+        Injector::new(faults),
+        None,
+        Scenario::default().controller,
+    )
+    .unwrap();
+    let err = l.setup().unwrap_err();
+    assert!(
+        matches!(err, LinkError::Dictionary { host, node: Some(node), .. } if host == ours && node == theirs),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!("{ours:#010x}")) && text.contains(&format!("{theirs:#010x}")),
+        "{text}"
+    );
+}

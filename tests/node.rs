@@ -75,6 +75,7 @@ fn hello(version: u8) -> Message {
         role: Role::Host,
         capabilities: 0,
         build_id: 0,
+        dictionary: Some(hil_protocol::DICTIONARY_HASH),
     })
 }
 
@@ -123,6 +124,48 @@ fn hello_is_answered_and_a_foreign_version_is_refused() {
         assert_eq!((n.ref_type, n.ref_seq), (MessageType::Hello as u8, seq));
     }
     assert_eq!(h.node.counters().version_mismatches, 1);
+}
+
+#[test]
+fn a_peer_with_another_dictionary_gets_no_session() {
+    let mut h = Host::new(quiet());
+    let foreign = hil_protocol::DICTIONARY_HASH ^ 0x0000_0100;
+    let other = |dictionary| {
+        Message::Hello(Hello {
+            protocol_version: PROTOCOL_VERSION,
+            role: Role::Host,
+            capabilities: 0,
+            build_id: 0,
+            dictionary,
+        })
+    };
+    for (n, dictionary) in [Some(foreign), None].into_iter().enumerate() {
+        // Answered with the node's own hash, so the host can name both; no session.
+        match h.send(&other(dictionary)).1.as_slice() {
+            [Message::HelloAck(a)] => {
+                assert_eq!(a.dictionary, Some(hil_protocol::DICTIONARY_HASH));
+                assert!(a.same_dictionary() && a.is_compatible());
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(h.node.counters().dictionary_mismatches, n as u32 + 1);
+        assert_eq!(h.node.counters().hellos, 0);
+        let (_, m) = h.send(&Message::ConfigCommit(ConfigCommit { count: 0 }));
+        assert_eq!(nack_reason(&m), NackReason::NotInThisMode, "no session");
+        assert_eq!(nack_reason(&h.sensors(0)), NackReason::NotInThisMode);
+        assert!(!h.node.ready());
+    }
+    // The same dictionary opens a session as always.
+    h.session();
+    assert_eq!(h.node.counters().hellos, 1);
+    assert_eq!(h.node.counters().dictionary_mismatches, 2);
+    // A Hello with another dictionary ends the session it finds (the host restarted).
+    assert!(matches!(
+        h.send(&other(Some(foreign))).1.as_slice(),
+        [Message::HelloAck(_)]
+    ));
+    assert!(!h.node.ready());
+    assert_eq!(nack_reason(&h.sensors(1)), NackReason::NotInThisMode);
 }
 
 #[test]

@@ -7,6 +7,10 @@ pub struct NodeCounters {
     pub hellos: u32,
     /// Hello frames refused (version mismatch).
     pub version_mismatches: u32,
+    /// Hello frames refused for another dictionary (hash differs from
+    /// [`hil_protocol::DICTIONARY_HASH`]): answered HelloAck with this node's hash, no
+    /// session opened.
+    pub dictionary_mismatches: u32,
     /// Sensor frames with a new `k`: controller steps.
     pub steps: u32,
     /// Sensor frames repeating the last `k`: the cached answer was sent again.

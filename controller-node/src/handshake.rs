@@ -1,7 +1,9 @@
 //! Hello / HelloAck: a session with a fresh controller; mode commands.
 
 use hil_protocol::message::capability;
-use hil_protocol::{Header, Hello, Message, Mode as WireMode, NackReason, Role, PROTOCOL_VERSION};
+use hil_protocol::{
+    Header, Hello, Message, Mode as WireMode, NackReason, Role, DICTIONARY_HASH, PROTOCOL_VERSION,
+};
 
 use controller::controller::{Command, Controller, Mode};
 use controller::real::Real;
@@ -20,6 +22,14 @@ impl<T: Real> Node<T> {
             self.nack(h, NackReason::Busy, out);
             return;
         }
+        if !hello.same_dictionary() {
+            // Another dictionary: no session (frames are refused NotInThisMode). The
+            // HelloAck names this node's hash, so the host's error can name both.
+            inc(&mut self.counters.dictionary_mismatches);
+            self.session = Session::Closed;
+            self.send(&Message::HelloAck(self.hello_ack()), out);
+            return;
+        }
         // A new session: a fresh controller with the configuration in force, the node's
         // built-in settings (each session negotiates its own), nothing staged.
         if let Ok(fresh) = Controller::new(*self.controller.config()) {
@@ -34,7 +44,12 @@ impl<T: Real> Node<T> {
         self.watchdog = false;
         self.watchdog_event = false;
         inc(&mut self.counters.hellos);
-        let ack = Hello {
+        self.send(&Message::HelloAck(self.hello_ack()), out);
+    }
+
+    /// This node's HelloAck: its version, capabilities, build and dictionary.
+    fn hello_ack(&self) -> Hello {
+        Hello {
             protocol_version: PROTOCOL_VERSION,
             role: Role::Controller,
             capabilities: capability::TELEMETRY
@@ -45,8 +60,8 @@ impl<T: Real> Node<T> {
                     0
                 },
             build_id: self.cfg.build_id,
-        };
-        self.send(&Message::HelloAck(ack), out);
+            dictionary: Some(DICTIONARY_HASH),
+        }
     }
 
     pub(crate) fn on_mode(&mut self, m: WireMode) {

@@ -9,8 +9,9 @@ use crate::wire::{Reader, Writer};
 use crate::{DecodeError, EncodeError, Message, MessageType, MAX_PAYLOAD_LEN};
 use crc::{Crc, CRC_32_ISCSI};
 
-/// Protocol version carried in every header.
-pub const PROTOCOL_VERSION: u8 = 1;
+/// Protocol version carried in every header. 2: the dictionary hash in Hello/HelloAck and
+/// the mode codes of the dictionary (0 Enable ... 3 Safe, as in the C header).
+pub const PROTOCOL_VERSION: u8 = 2;
 /// Frame delimiter; COBS guarantees it never occurs inside a frame.
 pub const DELIMITER: u8 = 0x00;
 /// Header length.

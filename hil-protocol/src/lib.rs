@@ -8,6 +8,7 @@
 //! * [`decoder`]: the streaming [`Decoder`] and its [`Counters`].
 //! * [`capture`]: the capture-file format for link recordings.
 //! * [`budget`]: UART link budget constants.
+//! * [`dictionary`]: the hash of the dictionary (`dictionary/dsr.toml`) carried in Hello.
 //!
 //! ```
 //! use hil_protocol::{Decoder, Encoder, Message, Mode, MAX_WIRE_FRAME_LEN};
@@ -28,12 +29,14 @@ pub mod budget;
 pub mod capture;
 pub mod cobs;
 pub mod decoder;
+pub mod dictionary;
 mod error;
 pub mod frame;
 pub mod message;
 mod wire;
 
 pub use decoder::{Counters, Decoder, Frame, Frames, SeqCheck};
+pub use dictionary::DICTIONARY_HASH;
 pub use error::{DecodeError, EncodeError};
 pub use frame::{
     crc32c, decode_frame, encode_frame, wire_len, Encoder, Header, MAX_WIRE_FRAME_LEN,

@@ -111,12 +111,14 @@ impl MessageType {
                     && len <= config_batch_len(CONFIG_BATCH_MAX)
                     && (len - 1).is_multiple_of(CONFIG_ENTRY_LEN)
             }
+            // The frozen version-1 prefix alone (a peer of version 1), or with the hash.
+            Self::Hello | Self::HelloAck => len == HELLO_V1_LEN || len == HELLO_LEN,
             _ => len == self.max_payload_len(),
         }
     }
 
-    /// Hello and HelloAck keep this layout in every protocol version, so they
-    /// are delivered even when the header version differs (that is how a
+    /// Hello and HelloAck keep their first [`HELLO_V1_LEN`] bytes in every protocol
+    /// version, so they are delivered even when the header version differs (that is how a
     /// mismatch is detected and answered).
     pub const fn is_handshake(self) -> bool {
         matches!(self, Self::Hello | Self::HelloAck)
@@ -124,7 +126,10 @@ impl MessageType {
 }
 
 /// Payload length of [`Hello`] / HelloAck.
-pub const HELLO_LEN: usize = 10;
+pub const HELLO_LEN: usize = 14;
+/// Payload length of a version-1 Hello / HelloAck: the prefix frozen across all versions
+/// (without the dictionary hash).
+pub const HELLO_V1_LEN: usize = 10;
 /// Payload length of ConfigSet (one [`ConfigEntry`]).
 pub const CONFIG_ENTRY_LEN: usize = 10;
 /// Most entries in one [`ConfigSetBatch`].
@@ -266,12 +271,20 @@ pub struct Hello {
     pub capabilities: u32,
     /// Opaque build identifier (e.g. the first 4 bytes of the commit hash).
     pub build_id: u32,
+    /// The sender's dictionary hash ([`crate::DICTIONARY_HASH`]); `None` in a version-1
+    /// Hello, which has no such field (encoded as [`HELLO_V1_LEN`] bytes).
+    pub dictionary: Option<u32>,
 }
 
 impl Hello {
     /// Whether the peer speaks this crate's protocol version.
     pub const fn is_compatible(&self) -> bool {
         self.protocol_version == crate::PROTOCOL_VERSION
+    }
+
+    /// Whether the peer's dictionary is this crate's ([`crate::DICTIONARY_HASH`]).
+    pub const fn same_dictionary(&self) -> bool {
+        matches!(self.dictionary, Some(h) if h == crate::DICTIONARY_HASH)
     }
 }
 
@@ -318,23 +331,27 @@ pub enum Mode {
     /// Close the loop (from Standby, at or after `motor_start`; ignored in Safe). The only
     /// way to start the motors again after Safe, Reset or Disable: auto-enable acts once,
     /// from a session's initial Standby (PROTOCOL.md, ModeCommand).
-    Enable = 1,
+    Enable = 0,
     /// Open the loop, zero torque.
-    Disable = 2,
+    Disable = 1,
     /// Clear state and faults, then Standby (zero torque) until an Enable.
-    Reset = 3,
+    Reset = 2,
     /// Safe mode (also entered by the controller on its own, e.g. watchdog).
-    Safe = 4,
+    Safe = 3,
 }
 
 impl Mode {
-    /// Parses a mode byte.
+    /// Every mode command, in code order (the dictionary's `commands`).
+    pub const ALL: [Mode; 4] = [Self::Enable, Self::Disable, Self::Reset, Self::Safe];
+
+    /// Parses a mode byte: the codes of the dictionary's `commands` table, which the C
+    /// header's `DSR_COMMAND_*` share (`dictionary/dsr.toml`).
     pub const fn from_u8(byte: u8) -> Option<Self> {
         match byte {
-            1 => Some(Self::Enable),
-            2 => Some(Self::Disable),
-            3 => Some(Self::Reset),
-            4 => Some(Self::Safe),
+            0 => Some(Self::Enable),
+            1 => Some(Self::Disable),
+            2 => Some(Self::Reset),
+            3 => Some(Self::Safe),
             _ => None,
         }
     }
@@ -626,6 +643,7 @@ impl Message {
     pub fn payload_len(&self) -> usize {
         match self {
             Self::ConfigSetBatch(b) => config_batch_len(b.entries.len()),
+            Self::Hello(h) | Self::HelloAck(h) if h.dictionary.is_none() => HELLO_V1_LEN,
             other => other.msg_type().max_payload_len(),
         }
     }
@@ -651,7 +669,11 @@ impl Message {
                 w.u8(h.protocol_version)?;
                 w.u8(h.role as u8)?;
                 w.u32(h.capabilities)?;
-                w.u32(h.build_id)
+                w.u32(h.build_id)?;
+                match h.dictionary {
+                    Some(hash) => w.u32(hash),
+                    None => Ok(()),
+                }
             }
             Self::ConfigSet(e) => put_entry(w, e),
             Self::ConfigSetBatch(b) => {
@@ -720,6 +742,11 @@ impl Message {
                     role,
                     capabilities: r.u32().map_err(bad_len)?,
                     build_id: r.u32().map_err(bad_len)?,
+                    dictionary: if len == HELLO_LEN {
+                        Some(r.u32().map_err(bad_len)?)
+                    } else {
+                        None
+                    },
                 };
                 if ty == MessageType::Hello {
                     Self::Hello(hello)

@@ -21,7 +21,7 @@ fn mode_payload(m: u8) -> Vec<u8> {
 #[test]
 fn frames_ok() {
     let r = expect_one(
-        &raw_wire(1, 0x20, 0, 1, &mode_payload(1)),
+        &raw_wire(PROTOCOL_VERSION, 0x20, 0, 1, &mode_payload(0)),
         Counters {
             frames_ok: 1,
             ..Counters::default()
@@ -109,7 +109,7 @@ fn crc_error() {
 #[test]
 fn length_mismatch() {
     let r = expect_one(
-        &raw_wire(1, 0x20, 0, 2, &mode_payload(1)),
+        &raw_wire(PROTOCOL_VERSION, 0x20, 0, 2, &mode_payload(1)),
         Counters {
             length_mismatch: 1,
             ..Counters::default()
@@ -127,21 +127,22 @@ fn length_mismatch() {
 #[test]
 fn version_mismatch_rejects_non_handshake() {
     let r = expect_one(
-        &raw_wire(2, 0x20, 0, 1, &mode_payload(1)),
+        &raw_wire(1, 0x20, 0, 1, &mode_payload(1)),
         Counters {
             version_mismatch: 1,
             ..Counters::default()
         },
     );
-    assert_eq!(r, Err(DecodeError::VersionMismatch { received: 2 }));
+    assert_eq!(r, Err(DecodeError::VersionMismatch { received: 1 }));
 }
 
 #[test]
 fn version_mismatch_delivers_handshake() {
-    // A version-2 peer says Hello: delivered (so we can Nack it) and counted.
-    let hello = [2u8, 1, 0xAA, 0, 0, 0, 0x78, 0x56, 0x34, 0x12];
+    // A version-1 peer says Hello (no dictionary hash): delivered (so we can Nack it) and
+    // counted.
+    let hello = [1u8, 1, 0xAA, 0, 0, 0, 0x78, 0x56, 0x34, 0x12];
     let r = expect_one(
-        &raw_wire(2, 0x01, 0, 10, &hello),
+        &raw_wire(1, 0x01, 0, 10, &hello),
         Counters {
             frames_ok: 1,
             handshake_version_mismatch: 1,
@@ -154,10 +155,11 @@ fn version_mismatch_delivers_handshake() {
     assert_eq!(
         h,
         Hello {
-            protocol_version: 2,
+            protocol_version: 1,
             role: Role::Host,
             capabilities: 0xAA,
-            build_id: 0x1234_5678
+            build_id: 0x1234_5678,
+            dictionary: None,
         }
     );
     assert!(!h.is_compatible());
@@ -166,7 +168,7 @@ fn version_mismatch_delivers_handshake() {
 #[test]
 fn unknown_type() {
     let r = expect_one(
-        &raw_wire(1, 0x99, 0, 1, &[1]),
+        &raw_wire(PROTOCOL_VERSION, 0x99, 0, 1, &[1]),
         Counters {
             unknown_type: 1,
             ..Counters::default()
@@ -178,7 +180,7 @@ fn unknown_type() {
 #[test]
 fn bad_length() {
     let r = expect_one(
-        &raw_wire(1, 0x20, 0, 2, &[1, 1]),
+        &raw_wire(PROTOCOL_VERSION, 0x20, 0, 2, &[1, 1]),
         Counters {
             bad_length: 1,
             ..Counters::default()
@@ -193,7 +195,7 @@ fn bad_length() {
     );
     // A batch whose length is not 1 + 10 n.
     let r = expect_one(
-        &raw_wire(1, 0x11, 0, 12, &[1; 12]),
+        &raw_wire(PROTOCOL_VERSION, 0x11, 0, 12, &[1; 12]),
         Counters {
             bad_length: 1,
             ..Counters::default()
@@ -221,7 +223,7 @@ fn invalid_field() {
         }), // count 2, one entry
     ];
     for (ty, payload) in cases {
-        let wire = raw_wire(1, ty, 0, payload.len() as u16, &payload);
+        let wire = raw_wire(PROTOCOL_VERSION, ty, 0, payload.len() as u16, &payload);
         let r = expect_one(
             &wire,
             Counters {
@@ -271,10 +273,11 @@ fn sequence_gaps_and_duplicates_are_counted_not_rejected() {
 #[test]
 fn hello_restarts_sequence_tracking() {
     let hello = Message::Hello(Hello {
-        protocol_version: 1,
+        protocol_version: PROTOCOL_VERSION,
         role: Role::Host,
         capabilities: 0,
         build_id: 0,
+        dictionary: Some(DICTIONARY_HASH),
     });
     let mode = Message::ModeCommand(Mode::Enable);
     let stream: Vec<u8> = [encode(&mode, 100), encode(&hello, 0), encode(&mode, 1)].concat();

@@ -109,6 +109,16 @@ pub enum LinkError {
         /// The node's version (this host's is `hil_protocol::PROTOCOL_VERSION`).
         node: u8,
     },
+    /// The node was built with another dictionary (`dictionary/dsr.toml`): its HelloAck
+    /// carries another hash, and it opened no session (PROTOCOL.md, section 7.1).
+    Dictionary {
+        /// The link's name.
+        link: String,
+        /// This host's dictionary hash (`hil_protocol::DICTIONARY_HASH`).
+        host: u32,
+        /// The node's, from its HelloAck (`None`: a HelloAck without the field).
+        node: Option<u32>,
+    },
     /// The node does not accept `f64` sensor frames.
     NoF64Frames {
         /// The link's name.
@@ -236,6 +246,16 @@ impl fmt::Display for LinkError {
                 f,
                 "{link}: controller node speaks protocol version {node}, this host {PROTOCOL_VERSION}"
             ),
+            LinkError::Dictionary { link, host, node } => match node {
+                Some(node) => write!(
+                    f,
+                    "{link}: the controller node's dictionary {node:#010x} differs from this host's {host:#010x} (dictionary/dsr.toml): refused"
+                ),
+                None => write!(
+                    f,
+                    "{link}: the controller node's HelloAck carries no dictionary hash (this host's {host:#010x}): refused"
+                ),
+            },
             LinkError::NoF64Frames { link } => write!(
                 f,
                 "{link}: the controller node does not accept f64 frames (use wire=f32)"

@@ -117,6 +117,7 @@ impl Client {
             role: Role::Host,
             capabilities: 0,
             build_id: 0,
+            dictionary: Some(hil_protocol::DICTIONARY_HASH),
         }))
     }
 }

@@ -108,12 +108,14 @@ pub fn sample_message(rng: &mut XorShift, i: usize) -> Message {
             role: Role::Host,
             capabilities: rng.next_u64() as u32,
             build_id: rng.next_u64() as u32,
+            dictionary: Some(rng.next_u64() as u32),
         }),
         1 => Message::HelloAck(Hello {
             protocol_version: PROTOCOL_VERSION,
             role: Role::Controller,
             capabilities: rng.next_u64() as u32,
             build_id: rng.next_u64() as u32,
+            dictionary: Some(rng.next_u64() as u32),
         }),
         2 => Message::ConfigSet(ConfigEntry {
             key: rng.next_u64() as u16,
@@ -235,13 +237,17 @@ fn hello() -> impl Strategy<Value = Hello> {
         prop_oneof![Just(Role::Host), Just(Role::Controller)],
         any::<u32>(),
         any::<u32>(),
+        proptest::option::of(any::<u32>()),
     )
-        .prop_map(|(protocol_version, role, capabilities, build_id)| Hello {
-            protocol_version,
-            role,
-            capabilities,
-            build_id,
-        })
+        .prop_map(
+            |(protocol_version, role, capabilities, build_id, dictionary)| Hello {
+                protocol_version,
+                role,
+                capabilities,
+                build_id,
+                dictionary,
+            },
+        )
 }
 
 fn entry() -> impl Strategy<Value = ConfigEntry> {
@@ -323,7 +329,7 @@ pub fn any_message() -> impl Strategy<Value = Message> {
         any::<u16>().prop_map(|count| Message::ConfigCommit(ConfigCommit { count })),
         (any::<u8>(), any::<u16>())
             .prop_map(|(ref_type, ref_seq)| Message::ConfigAck(ConfigAck { ref_type, ref_seq })),
-        (1u8..=4).prop_map(|m| Message::ModeCommand(Mode::from_u8(m).unwrap())),
+        (0u8..=3).prop_map(|m| Message::ModeCommand(Mode::from_u8(m).unwrap())),
         sensor(any_f32()).prop_map(Message::SensorFrameF32),
         sensor(any_f64()).prop_map(Message::SensorFrameF64),
         actuator(any_f32()).prop_map(Message::ActuatorCommandF32),

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::error::LinkError;
+use hil_protocol::DICTIONARY_HASH;
 
 impl<T: Transport> HostLink<T> {
     /// Handshake, configuration upload (the node's settings, then every controller key,
@@ -22,8 +23,16 @@ impl<T: Transport> HostLink<T> {
             role: Role::Host,
             capabilities: capability::F64_FRAMES | capability::TELEMETRY | capability::CONFIG_BATCH,
             build_id: 0,
+            dictionary: Some(DICTIONARY_HASH),
         });
         match self.request(&hello, "Hello")? {
+            Message::HelloAck(h) if h.is_compatible() && !h.same_dictionary() => {
+                return Err(LinkError::Dictionary {
+                    link: self.name.clone(),
+                    host: DICTIONARY_HASH,
+                    node: h.dictionary,
+                })
+            }
             Message::HelloAck(h) if h.is_compatible() => {
                 if self.settings.wire == Wire::F64 && h.capabilities & capability::F64_FRAMES == 0 {
                     return Err(LinkError::NoF64Frames {
