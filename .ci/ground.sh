@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The ground decoder (ground/, Python): installed into a virtual environment under target/
+# from PyPI (crc32c, cobs, pytest, matplotlib), then its tests against captures that the
+# real sim-host writes (ground/tests/conftest.py). On a fresh Debian machine, as root, it
+# installs python3-venv and python3-pip first. About a minute once sim-host is built.
+#   bash .ci/ground.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! python3 -c 'import venv, ensurepip' 2>/dev/null; then
+  if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3 python3-venv python3-pip >/dev/null
+  else
+    echo "ground.sh: python3 with venv and ensurepip needed (Debian: apt-get install python3-venv python3-pip)" >&2
+    exit 1
+  fi
+fi
+venv=target/ground-venv
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
+# Not editable: the tests run against the installed package (its wheel carries dsr.toml).
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "./ground[test,plot]"
+rm -rf ground/build ground/src/*.egg-info
+# The release binary of the README's main command when present, else build it.
+[ -x target/release/sim-host ] || cargo build --release -p sim-host --bin sim-host
+DSR_SIM_HOST="$PWD/target/release/sim-host" "$venv/bin/python" -m pytest -q ground/tests
