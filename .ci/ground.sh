@@ -21,6 +21,9 @@ venv=target/ground-venv
 # Not editable: the tests run against the installed package (its wheel carries dsr.toml).
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "./ground[test,plot]"
 rm -rf ground/build ground/src/*.egg-info
-# The release binary of the README's main command when present, else build it.
-[ -x target/release/sim-host ] || cargo build --release -p sim-host --bin sim-host
-DSR_SIM_HOST="$PWD/target/release/sim-host" "$venv/bin/python" -m pytest -q ground/tests
+# $DSR_SIM_HOST, else the release binary of the README's main command (built if missing).
+if [ -z "${DSR_SIM_HOST:-}" ]; then
+  [ -x target/release/sim-host ] || cargo build --release -p sim-host --bin sim-host
+  DSR_SIM_HOST="$PWD/target/release/sim-host"
+fi
+DSR_SIM_HOST="$DSR_SIM_HOST" "$venv/bin/python" -m pytest -q ground/tests
