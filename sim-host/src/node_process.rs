@@ -72,6 +72,7 @@ struct Logger {
     commits: u32,
     nacks: u32,
     hellos: u32,
+    dictionary_mismatches: u32,
     refused: u32,
 }
 
@@ -83,6 +84,7 @@ impl Logger {
             commits: 0,
             nacks: 0,
             hellos: 0,
+            dictionary_mismatches: 0,
             refused: 0,
         }
     }
@@ -91,6 +93,14 @@ impl Logger {
         if c.hellos != self.hellos {
             self.hellos = c.hellos;
             warn("controller-node: session started (Hello)");
+        }
+        if c.dictionary_mismatches != self.dictionary_mismatches {
+            self.dictionary_mismatches = c.dictionary_mismatches;
+            warn(&format!(
+                "controller-node: Hello refused: the host's dictionary differs from this node's {:#010x} (dictionary/dsr.toml; {} refused so far)",
+                hil_protocol::DICTIONARY_HASH,
+                c.dictionary_mismatches
+            ));
         }
         if c.commits != self.commits {
             self.commits = c.commits;
