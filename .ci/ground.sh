@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The ground decoder (ground/, Python): installed into a virtual environment under target/
-# from PyPI (crc32c, cobs, pytest, matplotlib), then its tests against captures that the
+# from PyPI (crc32c, cobs, pytest, matplotlib, pyserial), then its tests against captures that the
 # real sim-host writes (ground/tests/conftest.py). On a fresh Debian machine, as root, it
 # installs python3-venv and python3-pip first. About a minute once sim-host is built.
 #   bash .ci/ground.sh
@@ -19,7 +19,7 @@ venv=target/ground-venv
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
 # Not editable: the tests run against the installed package (its wheel carries dsr.toml).
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "./ground[test,plot]"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "./ground[test,plot,serial]"
 rm -rf ground/build ground/src/*.egg-info
 # $DSR_SIM_HOST, else the release binary of the README's main command (built if missing).
 if [ -z "${DSR_SIM_HOST:-}" ]; then

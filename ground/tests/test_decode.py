@@ -180,3 +180,33 @@ def test_plot(dictionary, clean_capture, tmp_path):
 
 
 REPO_DICT = Path(__file__).resolve().parents[2] / "dictionary/dsr.toml"
+
+
+def test_live_serial_link_decodes_as_the_file(dictionary, clean_capture):
+    """The serial path through pyserial, on a pseudo-terminal (no hardware)."""
+    pytest.importorskip("serial")
+    import os
+    import tty
+
+    from dsr_ground.live import serial_source
+
+    frames = decode_capture(dictionary, read_capture(clean_capture[0])).frames
+    stream = b"".join(r.data for r in read_capture(clean_capture[0]).records if r.direction == 1)
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    name = os.ttyname(slave)
+
+    def feed():
+        for i in range(0, len(stream), 512):
+            os.write(master, stream[i : i + 512])
+
+    t = threading.Thread(target=feed, daemon=True)
+    t.start()
+    got = []
+    want = [r.frame for r in frames if r.direction == 1]
+    dec = run(dictionary, serial_source(name, 2_000_000, 2.0), got.append, pytest.fail,
+              max_frames=len(want))
+    t.join(5)
+    os.close(master)
+    os.close(slave)
+    assert [f.frame for f in got] == want and dec.counters.rejected() == 0
