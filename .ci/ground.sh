@@ -6,17 +6,19 @@
 #   bash .ci/ground.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! python3 -c 'import venv, ensurepip' 2>/dev/null; then
+venv=target/ground-venv
+make_venv() { rm -rf "$venv"; python3 -m venv "$venv" >/dev/null 2>&1 && "$venv/bin/python" -m pip --version >/dev/null 2>&1; }
+if ! "$venv/bin/python" -m pip --version >/dev/null 2>&1 && ! make_venv; then
+  # No python3, or Debian's python3 without venv/ensurepip (python3-venv).
   if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3 python3-venv python3-pip >/dev/null
+    make_venv
   else
-    echo "ground.sh: python3 with venv and ensurepip needed (Debian: apt-get install python3-venv python3-pip)" >&2
+    echo "ground.sh: needs python3 with venv (Debian: apt-get install python3-venv python3-pip)" >&2
     exit 1
   fi
 fi
-venv=target/ground-venv
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
 # Not editable: the tests run against the installed package (its wheel carries dsr.toml).
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "./ground[test,plot,serial]"

@@ -123,7 +123,8 @@ def test_live_tcp_link_decodes_as_the_file(dictionary, clean_capture):
     t = threading.Thread(target=serve, daemon=True)
     t.start()
     got = []
-    dec = run(dictionary, tcp_source(f"127.0.0.1:{port}", 5.0), got.append, pytest.fail)
+    dec = run(dictionary, tcp_source(f"127.0.0.1:{port}", 5.0), got.append,
+              lambda e: pytest.fail(str(e)))
     t.join(5)
     server.close()
     want = [r.frame for r in decode_capture(dictionary, read_capture(clean_capture[0])).frames
@@ -200,12 +201,12 @@ def test_live_serial_link_decodes_as_the_file(dictionary, clean_capture):
         for i in range(0, len(stream), 512):
             os.write(master, stream[i : i + 512])
 
+    source = serial_source(name, 2_000_000, 2.0)  # open (and flushed) before the bytes come
     t = threading.Thread(target=feed, daemon=True)
     t.start()
     got = []
     want = [r.frame for r in frames if r.direction == 1]
-    dec = run(dictionary, serial_source(name, 2_000_000, 2.0), got.append, pytest.fail,
-              max_frames=len(want))
+    dec = run(dictionary, source, got.append, lambda e: pytest.fail(str(e)), max_frames=len(want))
     t.join(5)
     os.close(master)
     os.close(slave)

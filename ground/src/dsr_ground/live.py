@@ -17,26 +17,33 @@ class LinkError(Exception):
 
 
 def tcp_source(addr: str, timeout_s: float) -> Iterator[bytes]:
+    """Connects now (a refused connection is a `LinkError` here), then yields what arrives
+    until the peer closes or `timeout_s` passes in silence."""
     host, _, port = addr.rpartition(":")
     try:
         sock = socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout_s)
     except (OSError, ValueError) as e:
         raise LinkError(f"cannot connect to {addr}: {e}") from e
-    with sock:
-        sock.settimeout(timeout_s)
-        while True:
-            try:
-                data = sock.recv(4096)
-            except TimeoutError:
-                return  # idle for timeout_s: the link is quiet, stop
-            except OSError as e:
-                raise LinkError(f"{addr}: {e}") from e
-            if not data:
-                return
-            yield data
+
+    def chunks() -> Iterator[bytes]:
+        with sock:
+            while True:
+                try:
+                    data = sock.recv(4096)
+                except TimeoutError:
+                    return  # idle for timeout_s: the link is quiet, stop
+                except OSError as e:
+                    raise LinkError(f"{addr}: {e}") from e
+                if not data:
+                    return
+                yield data
+
+    return chunks()
 
 
 def serial_source(path: str, baud: int, timeout_s: float) -> Iterator[bytes]:
+    """Opens the port now (pyserial empties its input buffer on open), then yields what
+    arrives until `timeout_s` passes in silence."""
     try:
         import serial  # pyserial: the optional dependency `dsr-ground[serial]`
     except ImportError as e:
@@ -45,12 +52,19 @@ def serial_source(path: str, baud: int, timeout_s: float) -> Iterator[bytes]:
         port = serial.Serial(path, baudrate=baud, timeout=timeout_s)
     except (serial.SerialException, ValueError) as e:
         raise LinkError(f"cannot open {path}: {e}") from e
-    with port:
-        while True:
-            data = port.read(4096)
-            if not data:
-                return
-            yield data
+
+    def chunks() -> Iterator[bytes]:
+        with port:
+            while True:
+                try:
+                    data = port.read(4096)
+                except serial.SerialException as e:
+                    raise LinkError(f"{path}: {e}") from e
+                if not data:
+                    return
+                yield data
+
+    return chunks()
 
 
 def stdin_source() -> Iterator[bytes]:
