@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 1u
+#define DSR_VERSION_MINOR 2u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 65792u
+#define DSR_VERSION 66048u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
