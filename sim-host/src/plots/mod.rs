@@ -371,25 +371,30 @@ mod tests {
             .count()
     }
 
+    /// The figures of `a` (PPC) and `b` (PD) overlaid, into `dir`.
+    fn ppc_and_pd(dir: &Path, a: &[TraceRow], b: &[TraceRow]) -> Vec<PathBuf> {
+        write_figures(
+            dir,
+            &Series {
+                label: "PPC",
+                rows: a,
+            },
+            Some(&Series {
+                label: "PD",
+                rows: b,
+            }),
+            ([1.0; 4], [1.0, 1.0, 1.0, 0.5]),
+            (30.0, 8.0),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn writes_five_non_blank_pngs() {
         let a = synthetic(2000, 0.0);
         let b = synthetic(2000, 0.7);
         let dir = unique_dir("full");
-        let paths = write_figures(
-            &dir,
-            &Series {
-                label: "PPC",
-                rows: &a,
-            },
-            Some(&Series {
-                label: "PD",
-                rows: &b,
-            }),
-            ([1.0; 4], [1.0, 1.0, 1.0, 0.5]),
-            (30.0, 8.0),
-        )
-        .unwrap();
+        let paths = ppc_and_pd(&dir, &a, &b);
         assert_eq!(
             paths.len(),
             FILES.len(),
@@ -439,20 +444,7 @@ mod tests {
         let a = with_nav(synthetic(2000, 0.0));
         let b = with_nav(synthetic(2000, 0.7));
         let dir = unique_dir("nav");
-        let paths = write_figures(
-            &dir,
-            &Series {
-                label: "PPC",
-                rows: &a,
-            },
-            Some(&Series {
-                label: "PD",
-                rows: &b,
-            }),
-            ([1.0; 4], [1.0; 4]),
-            (30.0, 8.0),
-        )
-        .unwrap();
+        let paths = ppc_and_pd(&dir, &a, &b);
         assert_eq!(paths.len(), FILES.len() + 1);
         let last = paths.last().unwrap();
         assert!(last.ends_with(NAV_FILE));
