@@ -137,8 +137,8 @@ if command -v gcc >/dev/null &&
     -o "$plugin" tools/insn-profile/plugin.c; then
   # The builds that can fly 1 ms. m4f-f64 (software double) is left out: its worst step
   # needs more instructions (548k) than 1 ms has cycles at 168 MHz (CPI >= 1), so a cycle
-  # estimate changes no verdict, and its profile run, 9 G instructions under the plugin,
-  # was CI's longest QEMU step. Its instructions and stack are still measured above.
+  # estimate changes no verdict, and its profile run executes 5.9 G instructions under
+  # the plugin. Its instructions and stack are still measured above.
   for b in m4f-f32 m7-f64 m7-f32; do
     e=$OUT/stepcost-$b.elf
     sym() { llvm-nm "$e" | awk -v s="$1" '$3 == s {print $1}'; }
