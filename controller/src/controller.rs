@@ -21,11 +21,15 @@
 //! follows, only an explicit `Enable` (counted: [`Controller::activations`]) starts the
 //! motors.
 
+mod housekeeping;
 mod step;
 mod workspace;
 
+pub use housekeeping::Housekeeping;
+
 use crate::config::{Config, ConfigError};
 use crate::contact::{Estimator, PlanStiffness};
+use crate::events::{latch_events, Event, EventId, EventQueue, Severity};
 use crate::faults::{FaultCounters, Faults};
 use crate::filter::{CoordinateFilter, RateFilter};
 use crate::guidance::Shape;
@@ -69,14 +73,14 @@ pub enum Mode {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Command {
     /// Enable at the next step at or after `motor_start` (from Standby; ignored in Safe).
-    Enable,
+    Enable = 0,
     /// Motors off (Standby) until the next Enable; the funnel clock restarts then.
-    Disable,
+    Disable = 1,
     /// Back to Standby with weights and filters zeroed and latched faults cleared; the
     /// motors stay off until an `Enable` (auto-enable is not re-armed).
-    Reset,
+    Reset = 2,
     /// Latch the safe state.
-    Safe,
+    Safe = 3,
 }
 
 /// Status of one step.
@@ -278,18 +282,63 @@ struct State<T: Real> {
     wheel: T,
     /// The dynamics' residual (mismatch detection).
     residual: Residual<T>,
+    /// Steps called since construction, refused ones included (kept over Reset, like
+    /// everything below: the record, not the loops' memory).
+    steps: u64,
+    /// Of those, refused.
+    refused: u64,
+    /// The last step's faults.
+    last_faults: Faults,
+    /// Events not yet drained.
+    events: EventQueue<T>,
 }
 
 impl<T: Real> State<T> {
     fn set_mode(&mut self, mode: Mode) {
-        #[cfg(feature = "defmt")]
         if mode != self.mode {
+            #[cfg(feature = "defmt")]
             defmt::info!("controller mode {} -> {}", self.mode, mode);
+            let severity = if mode == Mode::Safe {
+                Severity::Critical
+            } else {
+                Severity::Info
+            };
+            self.raise(
+                EventId::MODE_CHANGED,
+                severity,
+                self.mode as u32 | (mode as u32) << 8,
+            );
         }
         if mode != Mode::Standby {
             self.initial = false;
         }
         self.mode = mode;
+    }
+
+    /// Queues an event stamped with the step count and the last taken step's time.
+    fn raise(&mut self, id: EventId, severity: Severity, arg: u32) {
+        let t = self.last_t.unwrap_or(crate::real::c(f64::NAN));
+        self.events.push(Event {
+            id,
+            severity,
+            step: self.steps,
+            t,
+            arg,
+        });
+    }
+
+    /// Carries the record (counters, latched faults, step counts, events, the last
+    /// telemetry, the wheel) from `old`, the state a Reset or reconfiguration replaces.
+    fn keep_record(&mut self, old: &Self) {
+        self.counters = old.counters;
+        self.activations = old.activations;
+        self.last_t = old.last_t;
+        self.telemetry = old.telemetry;
+        self.wheel = old.wheel;
+        self.steps = old.steps;
+        self.refused = old.refused;
+        self.last_faults = old.last_faults;
+        self.events = old.events;
     }
 
     fn new(cfg: &Config<T>) -> Self {
@@ -317,6 +366,10 @@ impl<T: Real> State<T> {
             shape: Shape::none(),
             wheel: T::zero(),
             residual: Residual::new(),
+            steps: 0,
+            refused: 0,
+            last_faults: Faults::NONE,
+            events: EventQueue::new(),
         }
     }
 }
@@ -394,20 +447,26 @@ impl<T: Real> Controller<T> {
     /// the mode is kept, and auto-enable is not re-armed (module doc).
     pub fn reconfigure(&mut self, cfg: Config<T>) -> Result<(), ReconfigureError> {
         if self.st.mode == Mode::Active {
+            self.st
+                .raise(EventId::CONFIG_REFUSED, Severity::Warning, crate::events::CONFIG_REFUSED_BUSY);
             return Err(ReconfigureError::Busy);
         }
-        let cfg = cfg.validated().map_err(ReconfigureError::Invalid)?;
+        let cfg = match cfg.validated() {
+            Ok(cfg) => cfg,
+            Err(e) => {
+                self.st
+                    .raise(EventId::CONFIG_REFUSED, Severity::Warning, crate::events::CONFIG_REFUSED_INVALID);
+                return Err(ReconfigureError::Invalid(e));
+            }
+        };
         let old = core::mem::replace(&mut self.st, State::new(&cfg));
         self.derived = Derived::new(&cfg);
         self.cfg = cfg;
-        self.st.counters = old.counters;
+        self.st.keep_record(&old);
         self.st.latched = old.latched;
-        self.st.last_t = old.last_t;
         self.st.mode = old.mode;
         self.st.initial = old.initial;
-        self.st.activations = old.activations;
-        self.st.telemetry = old.telemetry;
-        self.st.wheel = old.wheel;
+        self.st.raise(EventId::CONFIG_LOADED, Severity::Info, 0);
         Ok(())
     }
 
@@ -458,8 +517,25 @@ impl<T: Real> Controller<T> {
         self.st.set_mode(mode);
     }
 
+    /// The oldest event not yet drained, removed ([`crate::events`]).
+    pub fn pop_event(&mut self) -> Option<Event<T>> {
+        self.st.events.pop()
+    }
+
+    /// The event queue (what waits, what was raised and dropped).
+    pub fn events(&self) -> &EventQueue<T> {
+        &self.st.events
+    }
+
     /// Applies a mode command.
     pub fn command(&mut self, cmd: Command) {
+        let code = cmd as u32;
+        if cmd == Command::Enable && self.st.mode != Mode::Standby {
+            self.st
+                .raise(EventId::COMMAND_IGNORED, Severity::Warning, code);
+        } else {
+            self.st.raise(EventId::COMMAND_ACCEPTED, Severity::Info, code);
+        }
         match cmd {
             Command::Enable => {
                 if self.st.mode == Mode::Standby {
@@ -477,17 +553,16 @@ impl<T: Real> Controller<T> {
             Command::Reset => {
                 self.set_mode(Mode::Standby);
                 let old = core::mem::replace(&mut self.st, State::new(&self.cfg));
-                self.st.counters = old.counters;
-                self.st.activations = old.activations;
-                self.st.last_t = old.last_t;
-                self.st.telemetry = old.telemetry;
-                self.st.wheel = old.wheel;
+                self.st.keep_record(&old);
                 // Not the initial Standby: Reset never restarts the motors by itself.
                 self.st.initial = false;
             }
             Command::Safe => {
                 self.set_mode(Mode::Safe);
-                self.st.latched |= Faults::SAFE_MODE;
+                let t = self.st.last_t.unwrap_or(crate::real::c(f64::NAN));
+                let st = &mut self.st;
+                latch_events(Faults::SAFE_MODE, st.latched, st.steps, t, &mut st.events);
+                st.latched |= Faults::SAFE_MODE;
             }
         }
     }
@@ -540,8 +615,14 @@ impl<T: Real> Controller<T> {
         } else {
             self.st.refused_in_row = 0;
         }
+        if refused {
+            self.st.refused = self.st.refused.saturating_add(1);
+        }
         self.st.counters.record(faults);
+        let t = self.st.last_t.unwrap_or(crate::real::c(f64::NAN));
+        latch_events(faults, self.st.latched, self.st.steps, t, &mut self.st.events);
         self.st.latched |= faults;
+        self.st.last_faults = faults;
         Output {
             torques,
             status: Status {

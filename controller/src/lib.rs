@@ -15,7 +15,8 @@
 //!   an actuator that does not follow.
 //! - [`nav`]: the state estimated from the flight sensor suite (gyro, star tracker,
 //!   encoders, docking camera).
-//! - [`controller`]: all of it behind one [`Controller::step`].
+//! - [`events`]: what changed, in a bounded queue with the dictionary's IDs.
+//! - [`controller`]: all of it behind one [`Controller::step`], and its housekeeping record.
 #![no_std]
 
 pub mod config;
@@ -23,6 +24,7 @@ pub mod config_keys;
 pub mod contact;
 pub mod controller;
 pub mod distribution;
+pub mod events;
 pub mod faults;
 pub mod filter;
 pub mod funnel;
@@ -39,8 +41,10 @@ pub mod squeeze;
 
 pub use config::{ActuatorModel, Config, ConfigError, LawKind, MissionMode, Profile};
 pub use controller::{
-    Command, ContactTelemetry, Controller, Mode, Output, Sensors, Status, Telemetry,
+    Command, ContactTelemetry, Controller, Housekeeping, Mode, Output, Sensors, Status,
+    Telemetry,
 };
+pub use events::{Event, EventId, Severity};
 pub use faults::{FaultCounters, Faults};
 pub use mission::Stage;
 pub use nav::{Fresh, Measurements, NavConfig, NavFlags, NavTelemetry};

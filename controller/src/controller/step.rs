@@ -10,6 +10,7 @@ use super::{ContactTelemetry, Controller, Mode, Output, Sensors, Telemetry};
 use crate::config::{LawKind, MissionMode};
 use crate::contact::{ContactSample, EstimatorFlags};
 use crate::distribution::distribute;
+use crate::events::{EventId, Severity};
 use crate::faults::Faults;
 use crate::filter::coefficient;
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
@@ -29,6 +30,7 @@ use super::workspace::{Commanded, Prepared};
 impl<T: Real> Controller<T> {
     /// One control step on the full state (the paper's input: every coordinate and rate).
     pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
+        self.st.steps = self.st.steps.saturating_add(1);
         self.step_inner(s, false)
     }
 
@@ -36,6 +38,7 @@ impl<T: Real> Controller<T> {
     /// (docs/CONTROLLER.md, "Navigation"), the laws act on the estimate, and the
     /// navigation takes back the step's model and torques for its next propagation.
     pub fn step_flight(&mut self, m: &Measurements<T>) -> Output<T> {
+        self.st.steps = self.st.steps.saturating_add(1);
         if !m.t.is_finite() {
             return self.refuse(Faults::INPUT_NON_FINITE);
         }
@@ -82,6 +85,10 @@ impl<T: Real> Controller<T> {
         // Borrowed, not copied: the configuration is read-only during a step.
         let cfg = &self.cfg;
         let mission = reference(&cfg.mission, s.t);
+        if mission.stage != self.st.stage {
+            let code = mission.stage as u32;
+            self.st.raise(EventId::STAGE_CHANGED, Severity::Info, code);
+        }
         self.st.stage = mission.stage;
         let (q, qd) = (RobotVector::from(q), RobotVector::from(qd));
         self.ws.build(&cfg.model, &q, &qd).map_err(model_fault)?;
