@@ -125,6 +125,31 @@ int main(void) {
     tel.struct_size = sizeof tel;
     CHECK(dsr_get_telemetry_f64(c, &tel) == DSR_OK && tel.struct_size == DSR_TELEMETRY_F64_V1_SIZE);
 
+    /* Housekeeping and events (1.3): three steps so far, two refused; the queue holds the
+     * first latch of INPUT_NON_FINITE and of TIME_NOT_MONOTONIC, oldest first, stamped with
+     * the step count and the last taken step's time. */
+    {
+        dsr_housekeeping_f64 hk;
+        dsr_event_f64 ev;
+        hk.struct_size = 8;
+        CHECK(dsr_get_housekeeping_f64(c, &hk) == DSR_E_STRUCT_SIZE);
+        hk.struct_size = sizeof hk;
+        CHECK(dsr_get_housekeeping_f64(c, &hk) == DSR_OK &&
+              hk.struct_size == DSR_HOUSEKEEPING_F64_V1_SIZE);
+        CHECK(hk.steps == 3u && hk.refused == 2u && hk.mode == DSR_MODE_STANDBY && hk.t == 0.0);
+        CHECK(hk.latched == (DSR_FAULT_INPUT_NON_FINITE | DSR_FAULT_TIME_NOT_MONOTONIC));
+        CHECK(hk.faults == DSR_FAULT_TIME_NOT_MONOTONIC && hk.refused_in_row == 2u);
+        CHECK(hk.events_pending == 2u && hk.events_raised == 2u && hk.events_dropped == 0u);
+        CHECK(dsr_pop_event_f64(c, NULL) == DSR_E_NULL);
+        CHECK(dsr_pop_event_f64(c, &ev) == DSR_OK && ev.id == DSR_EVENT_FAULT_BASE + 0u &&
+              ev.severity == DSR_SEVERITY_ERROR && ev.step == 2u && ev.t == 0.0 &&
+              ev.arg == DSR_FAULT_INPUT_NON_FINITE);
+        CHECK(dsr_pop_event_f64(c, &ev) == DSR_OK && ev.id == DSR_EVENT_FAULT_BASE + 2u &&
+              ev.step == 3u);
+        memset(&ev, 0xAB, sizeof ev);
+        CHECK(dsr_pop_event_f64(c, &ev) == DSR_NO_EVENT && ev.id == 0xABABABABu);
+    }
+
     /* Commands and reconfiguration. */
     CHECK(dsr_command_f64(c, 99) == DSR_E_INVALID_ARGUMENT);
     CHECK(dsr_command_f64(c, DSR_COMMAND_ENABLE) == DSR_OK);
@@ -136,6 +161,24 @@ int main(void) {
     CHECK(dsr_command_f64(c, DSR_COMMAND_SAFE) == DSR_OK);
     valid_sensors(&s, 1.7);
     CHECK(dsr_step_f64(c, &s, &o) == DSR_OK && o.mode == DSR_MODE_SAFE && o.torques[3] == 0.0);
+    {
+        /* The commands' trail ends: Disable (Active -> Standby), the configuration
+         * loaded, Safe taken, the mode to Safe (critical), SAFE_MODE latched. */
+        dsr_event_f64 ev;
+        dsr_event_f64 last[5];
+        memset(last, 0, sizeof last);
+        while (dsr_pop_event_f64(c, &ev) == DSR_OK) {
+            memmove(last, last + 1, sizeof last - sizeof last[0]);
+            last[4] = ev;
+        }
+        CHECK(last[0].id == DSR_EVENT_MODE_CHANGED &&
+              last[0].arg == (DSR_MODE_ACTIVE | DSR_MODE_STANDBY << 8));
+        CHECK(last[1].id == DSR_EVENT_CONFIG_LOADED && last[2].id == DSR_EVENT_COMMAND_ACCEPTED &&
+              last[2].arg == DSR_COMMAND_SAFE);
+        CHECK(last[3].id == DSR_EVENT_MODE_CHANGED && last[3].severity == DSR_SEVERITY_CRITICAL &&
+              last[3].arg == (DSR_MODE_STANDBY | DSR_MODE_SAFE << 8));
+        CHECK(last[4].id == DSR_EVENT_FAULT_BASE + 8u && last[4].severity == DSR_SEVERITY_CRITICAL);
+    }
 
     /* Safe mode is left only on command: Enable is ignored in Safe; after Reset, and after
      * Disable then a configuration load, the controller stays in Standby (zero torques)

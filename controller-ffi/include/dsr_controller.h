@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 2u
+#define DSR_VERSION_MINOR 3u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 66048u
+#define DSR_VERSION 66304u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
@@ -159,6 +159,49 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // Not a key of the table.
 #define DSR_CONFIG_REASON_UNKNOWN_KEY 6u
 
+// Event: the mode changed; `arg = from | to << 8` (`DSR_MODE_*`).
+#define DSR_EVENT_MODE_CHANGED 1u
+
+// Event: the mission stage changed; `arg` = the new `DSR_STAGE_*`.
+#define DSR_EVENT_STAGE_CHANGED 2u
+
+// Event: a mode command was applied; `arg` = its `DSR_COMMAND_*`.
+#define DSR_EVENT_COMMAND_ACCEPTED 3u
+
+// Event: a mode command had no effect in this mode (Enable while Active or in Safe).
+#define DSR_EVENT_COMMAND_IGNORED 4u
+
+// Event: a configuration was loaded (`dsr_reconfigure_*`).
+#define DSR_EVENT_CONFIG_LOADED 5u
+
+// Event: a configuration was refused; `arg` 1 while Active, 2 invalid.
+#define DSR_EVENT_CONFIG_REFUSED 6u
+
+// Event IDs `DSR_EVENT_FAULT_BASE + i`: fault bit `i` latched for the first time since
+// init or Reset; `arg` = the step's fault bits.
+#define DSR_EVENT_FAULT_BASE 256u
+
+// Events the controller's queue holds; more are counted as dropped.
+#define DSR_EVENT_QUEUE_CAPACITY 16u
+
+// Severity: nominal change.
+#define DSR_SEVERITY_INFO 0u
+
+// Severity: controlled, degraded.
+#define DSR_SEVERITY_WARNING 1u
+
+// Severity: a step or the start was refused.
+#define DSR_SEVERITY_ERROR 2u
+
+// Severity: safe mode.
+#define DSR_SEVERITY_CRITICAL 3u
+
+// Size of version 1.3 of [`dsr_housekeeping_f64`]: the smallest `struct_size` accepted.
+#define DSR_HOUSEKEEPING_F64_V1_SIZE 128u
+
+// Size of version 1.3 of [`dsr_housekeeping_f32`]: the smallest `struct_size` accepted.
+#define DSR_HOUSEKEEPING_F32_V1_SIZE 96u
+
 // Bit of `dsr_build_identity.precisions`: the f64 functions (`*_f64`) are built.
 #define DSR_PRECISION_F64 (1u << 0)
 
@@ -176,7 +219,8 @@ typedef struct dsr_node_f64 dsr_node_f64;
 
 // Result of every call. Negative: refused, nothing was changed (outputs untouched).
 // Zero: done. Positive: a step ran but refused its sensors; the output is the safe output
-// (zero torques) and its `faults` say why.
+// (zero torques) and its `faults` say why; or, from `dsr_pop_event_*` only,
+// `DSR_NO_EVENT`.
 typedef int32_t dsr_status;
 
 // One configuration value: a key of the protocol's configuration key table
@@ -356,6 +400,129 @@ typedef struct dsr_telemetry_f32 {
   float tau_x[4];
 } dsr_telemetry_f32;
 
+// The housekeeping record, double precision (versioned: `struct_size` first, as
+// `dsr_telemetry_*`).
+typedef struct dsr_housekeeping_f64 {
+  // In: `sizeof` this struct as the caller compiled it. Out: bytes filled.
+  uint32_t struct_size;
+  // `DSR_MODE_*` now.
+  uint32_t mode;
+  // `DSR_STAGE_*` of the last taken step.
+  uint32_t stage;
+  // `DSR_FAULT_*` bits of the last step.
+  uint32_t faults;
+  // `DSR_FAULT_*` bits raised since init or the last Reset.
+  uint32_t latched;
+  // Refused steps in a row now (Safe latches at `fault_limit`).
+  uint32_t refused_in_row;
+  // Standby -> Active transitions since init.
+  uint32_t activations;
+  // The contact estimator's flags of its last update.
+  uint32_t contact_flags;
+  // The navigation's flags of the last flight step (0 on the full-state step).
+  uint32_t nav_flags;
+  // Events waiting (`dsr_pop_event_*`).
+  uint32_t events_pending;
+  // Events raised since init.
+  uint32_t events_raised;
+  // Events the full queue could not take.
+  uint32_t events_dropped;
+  // Steps called since init, refused ones included.
+  uint64_t steps;
+  // Of those, refused.
+  uint64_t refused;
+  // Time of the last taken step (s since capture; NaN before the first).
+  double t;
+  // Momentum the carrier's wheel has taken from the commanded `tau0` (N m s).
+  double wheel_momentum;
+  // Contact estimator `[Ke, Be]` (N/m, N s/m).
+  double contact_theta[2];
+  // Contact estimator: the force sensor's bias (N).
+  double contact_bias;
+  // The planner's stiffness `Kp` (N/m).
+  double plan_stiffness;
+  // Navigation: gyro bias estimate (rad/s).
+  double gyro_bias;
+  // Navigation: attitude standard deviation (rad).
+  double attitude_std;
+} dsr_housekeeping_f64;
+
+// One event, double precision.
+typedef struct dsr_event_f64 {
+  // `DSR_EVENT_*` (or `DSR_EVENT_FAULT_BASE + bit`).
+  uint32_t id;
+  // `DSR_SEVERITY_*`.
+  uint32_t severity;
+  // The ID's argument.
+  uint32_t arg;
+  // Zero.
+  uint32_t reserved;
+  // Steps called since init when it was raised (refused ones included).
+  uint64_t step;
+  // Time of the last taken step then (s since capture; NaN before the first).
+  double t;
+} dsr_event_f64;
+
+// The housekeeping record, single precision (same fields as [`dsr_housekeeping_f64`]).
+typedef struct dsr_housekeeping_f32 {
+  // In: `sizeof` as compiled. Out: bytes filled.
+  uint32_t struct_size;
+  // `DSR_MODE_*`.
+  uint32_t mode;
+  // `DSR_STAGE_*`.
+  uint32_t stage;
+  // Faults of the last step.
+  uint32_t faults;
+  // Latched faults.
+  uint32_t latched;
+  // Refused in a row.
+  uint32_t refused_in_row;
+  // Activations.
+  uint32_t activations;
+  // Contact estimator flags.
+  uint32_t contact_flags;
+  // Navigation flags.
+  uint32_t nav_flags;
+  // Events waiting.
+  uint32_t events_pending;
+  // Events raised.
+  uint32_t events_raised;
+  // Events dropped.
+  uint32_t events_dropped;
+  // Steps called.
+  uint64_t steps;
+  // Steps refused.
+  uint64_t refused;
+  // Time of the last taken step (s).
+  float t;
+  // Wheel momentum (N m s).
+  float wheel_momentum;
+  // `[Ke, Be]`.
+  float contact_theta[2];
+  // Force sensor bias (N).
+  float contact_bias;
+  // `Kp` (N/m).
+  float plan_stiffness;
+  // Gyro bias (rad/s).
+  float gyro_bias;
+  // Attitude standard deviation (rad).
+  float attitude_std;
+} dsr_housekeeping_f32;
+
+// One event, single precision (same fields as [`dsr_event_f64`]).
+typedef struct dsr_event_f32 {
+  // `DSR_EVENT_*`.
+  uint32_t id;
+  // `DSR_SEVERITY_*`.
+  uint32_t severity;
+  // The ID's argument.
+  uint32_t arg;
+  // Time of the last taken step (s).
+  float t;
+  // Steps called since init.
+  uint64_t step;
+} dsr_event_f32;
+
 // Settings of the protocol node around the controller (`controller_node::NodeConfig`).
 typedef struct dsr_node_config {
   // Sensor watchdog (µs of the caller's clock): Safe when no new sensor frame arrived
@@ -429,6 +596,9 @@ typedef struct dsr_build_identity {
 // Step: refused for another reason (sensor out of range, time not advancing, model or
 // distribution singular, non-finite result: see `faults`). Safe output; state not advanced.
 #define DSR_STEP_REFUSED 2
+
+// `dsr_pop_event_*`: the event queue is empty; nothing was written (since 1.3).
+#define DSR_NO_EVENT 3
 
 // A required pointer is null.
 #define DSR_E_NULL (-1)
@@ -624,6 +794,34 @@ dsr_status dsr_reconfigure_f32(struct dsr_controller_f32 *c,
 // # Safety
 // As `dsr_fault_counts_f64`.
 dsr_status dsr_fault_counts_f32(struct dsr_controller_f32 *c, uint32_t *counts, size_t n);
+
+// The housekeeping record now: counts, time, mode, stage, faults, estimator states,
+// the event queue's fill. `out->struct_size` must be set, at least
+// `DSR_HOUSEKEEPING_F64_V1_SIZE`. Real-time (a copy); meant for a low rate (1 Hz).
+//
+// # Safety
+// As `dsr_step_f64` for `c`; `out` null or a writable struct of `out->struct_size` bytes.
+dsr_status dsr_get_housekeeping_f64(struct dsr_controller_f64 *c, struct dsr_housekeeping_f64 *out);
+
+// The oldest event not yet taken, removed from the queue: `DSR_OK` and `*out` written,
+// or `DSR_NO_EVENT` (queue empty, `*out` untouched). Real-time; call it until
+// `DSR_NO_EVENT` after each step (at most `DSR_EVENT_QUEUE_CAPACITY` events wait).
+//
+// # Safety
+// As `dsr_step_f64` for `c`; `out` null or writable.
+dsr_status dsr_pop_event_f64(struct dsr_controller_f64 *c, struct dsr_event_f64 *out);
+
+// As `dsr_get_housekeeping_f64`, single precision (`DSR_HOUSEKEEPING_F32_V1_SIZE`).
+//
+// # Safety
+// As `dsr_get_housekeeping_f64`.
+dsr_status dsr_get_housekeeping_f32(struct dsr_controller_f32 *c, struct dsr_housekeeping_f32 *out);
+
+// As `dsr_pop_event_f64`, single precision.
+//
+// # Safety
+// As `dsr_pop_event_f64`.
+dsr_status dsr_pop_event_f32(struct dsr_controller_f32 *c, struct dsr_event_f32 *out);
 
 // Bytes of storage a protocol node needs.
 size_t dsr_node_storage_size_f64(void);

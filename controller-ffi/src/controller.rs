@@ -18,7 +18,7 @@ use crate::types::*;
 #[derive(Debug)]
 pub(crate) struct Handle<T: Real> {
     magic: u64,
-    controller: Controller<T>,
+    pub(crate) controller: Controller<T>,
 }
 
 /// "DSRCTL" + "64" / "32": written by `dsr_init_*`, checked by every call.

@@ -4,7 +4,8 @@ use core::mem::align_of;
 
 /// Result of every call. Negative: refused, nothing was changed (outputs untouched).
 /// Zero: done. Positive: a step ran but refused its sensors; the output is the safe output
-/// (zero torques) and its `faults` say why.
+/// (zero torques) and its `faults` say why; or, from `dsr_pop_event_*` only,
+/// `DSR_NO_EVENT`.
 pub type dsr_status = i32;
 
 /// Done.
@@ -15,6 +16,8 @@ pub const DSR_STEP_INPUT_NON_FINITE: dsr_status = 1;
 /// Step: refused for another reason (sensor out of range, time not advancing, model or
 /// distribution singular, non-finite result: see `faults`). Safe output; state not advanced.
 pub const DSR_STEP_REFUSED: dsr_status = 2;
+/// `dsr_pop_event_*`: the event queue is empty; nothing was written (since 1.3).
+pub const DSR_NO_EVENT: dsr_status = 3;
 
 /// A required pointer is null.
 pub const DSR_E_NULL: dsr_status = -1;

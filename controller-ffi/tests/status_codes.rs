@@ -398,3 +398,65 @@ fn f32_variant_steps_and_refuses_nan() {
     );
     assert_eq!(out.torques, [0.0; 7]);
 }
+
+#[test]
+fn f32_housekeeping_and_events() {
+    let mut s = storage();
+    let mut c = null_mut();
+    let st = unsafe {
+        dsr_init_f32(
+            s.0.as_mut_ptr().cast(),
+            STORAGE_BYTES,
+            &config(),
+            null_mut(),
+            &mut c,
+        )
+    };
+    assert_eq!(st, DSR_OK);
+    let x = sensors(1.6);
+    let mut s32 = dsr_sensors_f32 {
+        t: x.t as f32,
+        q: x.q.map(|v| v as f32),
+        qd: [0.0; 9],
+        fe: 0.0,
+    };
+    let mut out = dsr_output_f32::default();
+    assert_eq!(unsafe { dsr_step_f32(c, &s32, &mut out) }, DSR_OK);
+    s32.t = 1.601;
+    s32.fe = f32::NAN;
+    assert_eq!(
+        unsafe { dsr_step_f32(c, &s32, &mut out) },
+        DSR_STEP_INPUT_NON_FINITE
+    );
+    let mut hk = dsr_housekeeping_f32 {
+        struct_size: DSR_HOUSEKEEPING_F32_V1_SIZE - 1,
+        ..Default::default()
+    };
+    assert_eq!(
+        unsafe { dsr_get_housekeeping_f32(c, &mut hk) },
+        DSR_E_STRUCT_SIZE
+    );
+    hk.struct_size = DSR_HOUSEKEEPING_F32_V1_SIZE;
+    assert_eq!(unsafe { dsr_get_housekeeping_f32(c, &mut hk) }, DSR_OK);
+    assert_eq!((hk.steps, hk.refused, hk.t), (2, 1, 1.6f32));
+    assert_eq!((hk.mode, hk.activations, hk.events_pending), (DSR_MODE_ACTIVE, 1, 2));
+    assert_eq!(hk.latched, DSR_FAULT_INPUT_NON_FINITE);
+    let mut ev = dsr_event_f32::default();
+    assert_eq!(unsafe { dsr_pop_event_f32(c, &mut ev) }, DSR_OK);
+    assert_eq!(
+        (ev.id, ev.severity, ev.arg, ev.step),
+        (
+            DSR_EVENT_MODE_CHANGED,
+            DSR_SEVERITY_INFO,
+            DSR_MODE_STANDBY | DSR_MODE_ACTIVE << 8,
+            1
+        )
+    );
+    assert_eq!(unsafe { dsr_pop_event_f32(c, &mut ev) }, DSR_OK);
+    assert_eq!((ev.id, ev.step, ev.t), (DSR_EVENT_FAULT_BASE, 2, 1.6f32));
+    assert_eq!(unsafe { dsr_pop_event_f32(c, &mut ev) }, DSR_NO_EVENT);
+    assert_eq!(
+        unsafe { dsr_pop_event_f32(null_mut(), &mut ev) },
+        DSR_E_NULL
+    );
+}
