@@ -61,27 +61,27 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
             "Hello",
             0,
             Message::Hello(Hello {
-                protocol_version: 2,
+                protocol_version: 3,
                 role: Role::Host,
                 capabilities: 0b111,
                 build_id: 0xDEAD_BEEF,
                 dictionary: Some(0x1234_5678),
             }),
             HELLO,
-            "version 2, role host, capabilities `0b111`, build_id `0xDEADBEEF`, dictionary `0x12345678`",
+            "version 3, role host, capabilities `0b111`, build_id `0xDEADBEEF`, dictionary `0x12345678`",
         ),
         (
             "HelloAck",
             0,
             Message::HelloAck(Hello {
-                protocol_version: 2,
+                protocol_version: 3,
                 role: Role::Controller,
                 capabilities: 0b011,
                 build_id: 0x0102_0304,
                 dictionary: Some(0x1234_5678),
             }),
             HELLO_ACK,
-            "version 2, role controller, capabilities `0b011`, build_id `0x01020304`, dictionary `0x12345678`",
+            "version 3, role controller, capabilities `0b011`, build_id `0x01020304`, dictionary `0x12345678`",
         ),
         (
             "ConfigSet",
@@ -171,6 +171,47 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
             "k 1000, e [0.001, −0.002, 0, 0.5], mu 0.1, s [1, 2, 3, 4], w_norm 0.25, x = xc = [0.5, 0.25, −0.5, 1], fe 9.5, fd 10, step_cost 12345",
         ),
         (
+            "Housekeeping",
+            9,
+            Message::Housekeeping(Housekeeping {
+                steps: 25_001,
+                refused: 2,
+                t: 25.0,
+                faults: 0x10,
+                latched: 0x31,
+                refused_in_row: 0,
+                activations: 1,
+                nav_flags: 0x4,
+                events_pending: 3,
+                events_raised: 9,
+                events_dropped: 0,
+                mode: 1,
+                stage: 3,
+                contact_flags: 0x1,
+                wheel_momentum: -0.5,
+                contact_theta: [1000.0, 20.0],
+                contact_bias: 0.25,
+                plan_stiffness: 1000.0,
+                gyro_bias: 0.001,
+                attitude_std: 0.0001,
+            }),
+            HOUSEKEEPING,
+            "steps 25001, refused 2, t 25, faults `0x10`, latched `0x31`, refused_in_row 0, activations 1, nav_flags `0x4`, events pending 3, raised 9, dropped 0, mode 1 (Active), stage 3, contact_flags `0x1`, wheel −0.5, [Ke, Be] [1000, 20], bias 0.25, Kp 1000, gyro bias 0.001, attitude std 0.0001",
+        ),
+        (
+            "Event",
+            10,
+            Message::Event(Event {
+                step: 15_001,
+                t: 15.0,
+                id: 0x0002,
+                severity: 0,
+                arg: 3,
+            }),
+            EVENT,
+            "step 15001, t 15, id `0x0002` (STAGE_CHANGED), severity 0 (info), arg 3 (Dock)",
+        ),
+        (
             "Heartbeat",
             8,
             Message::Heartbeat(Heartbeat {
@@ -197,20 +238,22 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
     ]
 }
 
-const HELLO: &str = "03020101020e0402010701010defbeadde78563412b18db9e200";
-const HELLO_ACK: &str = "03020201020e0402020301010d0403020178563412c270041100";
-const CONFIG_SET: &str = "04021001020a0301010101010101010640d78b970100";
-const CONFIG_SET_BATCH: &str = "04021102021504020201010101010105f83f0301010101010107d0bf5d566c0700";
-const CONFIG_COMMIT: &str = "04021203020202030530ab31ed00";
-const CONFIG_ACK: &str = "040213010203031203053d275c2200";
-const MODE_COMMAND: &str = "0402200402010105be09c8ab00";
-const SENSOR_F32: &str = "060230e8035003e8030101010101010101023e0103803e0103c03e0101023f0103203f0103403f0103603f0103803f01010280010102bf010380bf0103c0bf010102c0010320c0010340c0010360c0010380c0010548412498025700";
-const SENSOR_F64: &str = "060231e8039c03e80301010101010101010101010101010103c03f010101010103d03f010101010103d83f010101010103e03f010101010103e43f010101010103e83f010101010103ec3f010101010103f03f0101010101010280010101010103e0bf010101010103f0bf010101010103f8bf01010101010102c001010101010304c001010101010308c00101010101030cc001010101010310c00101010101072940b6f9cdff00";
-const ACTUATOR_F32: &str = "060240e8032b03e8030101010340c0010102c0010380bf010101010103803f0101024001054040020302010102800107403fb01faa5d00";
-const ACTUATOR_F64: &str = "060241e8034b03e803010101010101010308c001010101010102c0010101010103f0bf0101010101010101010101010103f03f0101010101010240010101010105084002030201010280010101010107e83feeef83fb00";
-const TELEMETRY: &str = "04025007025803e80301096f12833a6f1203bb010101010101063fcdcccc3d0103803f0101024001034040010380400103803e0101023f0103803e010102bf0103803f0101023f0103803e010102bf0103803f01031841010520413930010579be077c00";
-const HEARTBEAT: &str = "0402600802140360ea010356ea010203010102020101020101010566ef40f900";
-const NACK: &str = "04027f02020403100106033fdda83e00";
+const HELLO: &str = "03030101020e0403010701010defbeadde785634124a2ffd8100";
+const HELLO_ACK: &str = "03030201020e0403020301010d040302017856341239d2407200";
+const CONFIG_SET: &str = "04031001020a030101010101010101064029869bf300";
+const CONFIG_SET_BATCH: &str = "04031102021504020201010101010105f83f0301010101010107d0bffdc4525900";
+const CONFIG_COMMIT: &str = "04031203020202030517d60da400";
+const CONFIG_ACK: &str = "0403130102030312030575f162d600";
+const MODE_COMMAND: &str = "04032004020101057625cbc300";
+const SENSOR_F32: &str = "060330e8035003e8030101010101010101023e0103803e0103c03e0101023f0103203f0103403f0103603f0103803f01010280010102bf010380bf0103c0bf010102c0010320c0010340c0010360c0010380c0010748416823c12400";
+const SENSOR_F64: &str = "060331e8039c03e80301010101010101010101010101010103c03f010101010103d03f010101010103d83f010101010103e03f010101010103e43f010101010103e83f010101010103ec3f010101010103f03f0101010101010280010101010103e0bf010101010103f0bf010101010103f8bf01010101010102c001010101010304c001010101010308c00101010101030cc001010101010310c001010101010729401a5d15d200";
+const ACTUATOR_F32: &str = "060340e8032b03e8030101010340c0010102c0010380bf010101010103803f0101024001054040020302010102800107403fb2a12c9a00";
+const ACTUATOR_F64: &str = "060341e8034b03e803010101010101010308c001010101010102c0010101010103f0bf0101010101010101010101010103f03f0101010101010240010101010105084002030201010280010101010107e83f4ab2f85500";
+const TELEMETRY: &str = "04035007025803e80301096f12833a6f1203bb010101010101063fcdcccc3d0103803f0101024001034040010380400103803e0101023f0103803e010102bf0103803f0101023f0103803e010102bf0103803f010318410105204139300105e285b3b100";
+const HOUSEKEEPING: &str = "04035109025503a96101010101010202010101010101010101010101043940100101023101010101010102010101020401010203020901010101010104010301010102bf01037a440103a0410103803e010f7a446f12833a17b7d1386843f2de00";
+const EVENT: &str = "0403520a021703993a0101010101010101010101042e4002010203010105bcdefd3400";
+const HEARTBEAT: &str = "0403600802140360ea010356ea0102030101020201010201010105696beed400";
+const NACK: &str = "04037f02020403100106039aa6fef500";
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
@@ -341,3 +384,4 @@ fn document_quotes_the_frozen_vectors() {
         );
     }
 }
+

@@ -8,9 +8,11 @@ use crate::{DecodeError, EncodeError};
 
 mod float;
 mod payload;
+mod records;
 
 pub use float::WireFloat;
 pub use payload::*;
+pub use records::{Event, Housekeeping, EVENT_LEN, HOUSEKEEPING_LEN, MODE_MAX, SEVERITY_MAX};
 
 /// Message type identifiers (header byte 1).
 ///
@@ -43,6 +45,10 @@ pub enum MessageType {
     ActuatorCommandF64 = 0x41,
     /// Decimated controller telemetry.
     Telemetry = 0x50,
+    /// The controller's housekeeping record (since version 3).
+    Housekeeping = 0x51,
+    /// One controller event (since version 3).
+    Event = 0x52,
     /// Liveness and error-counter snapshot.
     Heartbeat = 0x60,
     /// Negative answer with a reason code.
@@ -51,7 +57,7 @@ pub enum MessageType {
 
 impl MessageType {
     /// Every defined type, in identifier order.
-    pub const ALL: [MessageType; 14] = [
+    pub const ALL: [MessageType; 16] = [
         Self::Hello,
         Self::HelloAck,
         Self::ConfigSet,
@@ -64,6 +70,8 @@ impl MessageType {
         Self::ActuatorCommandF32,
         Self::ActuatorCommandF64,
         Self::Telemetry,
+        Self::Housekeeping,
+        Self::Event,
         Self::Heartbeat,
         Self::Nack,
     ];
@@ -83,6 +91,8 @@ impl MessageType {
             0x40 => Self::ActuatorCommandF32,
             0x41 => Self::ActuatorCommandF64,
             0x50 => Self::Telemetry,
+            0x51 => Self::Housekeeping,
+            0x52 => Self::Event,
             0x60 => Self::Heartbeat,
             0x7F => Self::Nack,
             _ => return None,
@@ -103,6 +113,8 @@ impl MessageType {
             Self::ActuatorCommandF32 => ACTUATOR_F32_LEN,
             Self::ActuatorCommandF64 => ACTUATOR_F64_LEN,
             Self::Telemetry => TELEMETRY_LEN,
+            Self::Housekeeping => HOUSEKEEPING_LEN,
+            Self::Event => EVENT_LEN,
             Self::Heartbeat => HEARTBEAT_LEN,
             Self::Nack => NACK_LEN,
         }
@@ -207,6 +219,10 @@ pub enum Message {
     ActuatorCommandF64(ActuatorCommand<f64>),
     /// Telemetry sample.
     Telemetry(Telemetry),
+    /// Housekeeping record.
+    Housekeeping(Housekeeping),
+    /// One event.
+    Event(Event),
     /// Liveness.
     Heartbeat(Heartbeat),
     /// Refusal.
@@ -229,6 +245,8 @@ impl Message {
             Self::ActuatorCommandF32(_) => MessageType::ActuatorCommandF32,
             Self::ActuatorCommandF64(_) => MessageType::ActuatorCommandF64,
             Self::Telemetry(_) => MessageType::Telemetry,
+            Self::Housekeeping(_) => MessageType::Housekeeping,
+            Self::Event(_) => MessageType::Event,
             Self::Heartbeat(_) => MessageType::Heartbeat,
             Self::Nack(_) => MessageType::Nack,
         }
@@ -287,6 +305,8 @@ impl Message {
             Self::ActuatorCommandF32(a) => a.put(w),
             Self::ActuatorCommandF64(a) => a.put(w),
             Self::Telemetry(t) => t.put(w),
+            Self::Housekeeping(h) => h.put(w),
+            Self::Event(e) => e.put(w),
             Self::Heartbeat(h) => {
                 w.u32(h.uptime_ms)?;
                 w.u32(h.frames_ok)?;
@@ -385,6 +405,10 @@ impl Message {
                 Self::ActuatorCommandF64(ActuatorCommand::get(r).map_err(bad_len)?)
             }
             MessageType::Telemetry => Self::Telemetry(Telemetry::get(r).map_err(bad_len)?),
+            MessageType::Housekeeping => {
+                Self::Housekeeping(Housekeeping::get(r).map_err(bad_len)?.ok_or(invalid)?)
+            }
+            MessageType::Event => Self::Event(Event::get(r).map_err(bad_len)?.ok_or(invalid)?),
             MessageType::Heartbeat => Self::Heartbeat(Heartbeat {
                 uptime_ms: r.u32().map_err(bad_len)?,
                 frames_ok: r.u32().map_err(bad_len)?,

@@ -205,7 +205,36 @@ pub fn sample_message(rng: &mut XorShift, i: usize) -> Message {
             arr(rng, &mut t.xc);
             Message::Telemetry(t)
         }
-        12 => Message::Heartbeat(Heartbeat {
+        12 => Message::Housekeeping(Housekeeping {
+            steps: rng.next_u64(),
+            refused: rng.next_u64() >> 8,
+            t: f64::from(f(rng)),
+            faults: rng.next_u64() as u32,
+            latched: rng.next_u64() as u32,
+            refused_in_row: rng.next_u64() as u32,
+            activations: rng.next_u64() as u32,
+            nav_flags: rng.next_u64() as u32,
+            events_pending: rng.next_u64() as u16,
+            events_raised: rng.next_u64() as u32,
+            events_dropped: rng.next_u64() as u32,
+            mode: rng.below(3) as u8,
+            stage: 1 + rng.below(3) as u8,
+            contact_flags: rng.byte(),
+            wheel_momentum: f(rng),
+            contact_theta: [f(rng), f(rng)],
+            contact_bias: f(rng),
+            plan_stiffness: f(rng),
+            gyro_bias: f(rng),
+            attitude_std: f(rng),
+        }),
+        13 => Message::Event(Event {
+            step: rng.next_u64(),
+            t: f64::from(f(rng)),
+            id: rng.next_u64() as u16,
+            severity: rng.below(4) as u8,
+            arg: rng.next_u64() as u32,
+        }),
+        14 => Message::Heartbeat(Heartbeat {
             uptime_ms: rng.next_u64() as u32,
             frames_ok: rng.next_u64() as u32,
             frames_rejected: rng.next_u64() as u32,
@@ -335,6 +364,44 @@ pub fn any_message() -> impl Strategy<Value = Message> {
         actuator(any_f32()).prop_map(Message::ActuatorCommandF32),
         actuator(any_f64()).prop_map(Message::ActuatorCommandF64),
         telemetry().prop_map(Message::Telemetry),
+        (
+            (any::<u64>(), any::<u64>(), any_f64(), any::<[u32; 5]>()),
+            (any::<u16>(), any::<u32>(), any::<u32>(), 0u8..=2, 1u8..=3, any::<u8>()),
+            any::<[u32; 7]>().prop_map(|b| b.map(f32::from_bits)),
+        )
+            .prop_map(|((steps, refused, t, w), (pending, raised, dropped, mode, stage, cf), f)| {
+                Message::Housekeeping(Housekeeping {
+                    steps,
+                    refused,
+                    t,
+                    faults: w[0],
+                    latched: w[1],
+                    refused_in_row: w[2],
+                    activations: w[3],
+                    nav_flags: w[4],
+                    events_pending: pending,
+                    events_raised: raised,
+                    events_dropped: dropped,
+                    mode,
+                    stage,
+                    contact_flags: cf,
+                    wheel_momentum: f[0],
+                    contact_theta: [f[1], f[2]],
+                    contact_bias: f[3],
+                    plan_stiffness: f[4],
+                    gyro_bias: f[5],
+                    attitude_std: f[6],
+                })
+            }),
+        (any::<u64>(), any_f64(), any::<u16>(), 0u8..=3, any::<u32>()).prop_map(
+            |(step, t, id, severity, arg)| Message::Event(Event {
+                step,
+                t,
+                id,
+                severity,
+                arg
+            })
+        ),
         (
             any::<u32>(),
             any::<u32>(),
