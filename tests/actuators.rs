@@ -29,6 +29,10 @@ impl Endpoint for Recording {
         }
         Ok(reply)
     }
+
+    fn take_events(&mut self, log: &mut sim_core::endpoint::EventLog) {
+        self.inner.take_events(log);
+    }
 }
 
 /// Flies the scenario to its end (a plant failure or an early stop fails the test).

@@ -94,6 +94,10 @@ fn a_cut_link_puts_the_controller_in_safe_mode_within_the_watchdog_time() {
                 .push((k, node.controller().mode(), node.watchdog_tripped()));
             Ok(out)
         }
+
+        fn take_events(&mut self, log: &mut sim_core::endpoint::EventLog) {
+            self.link.take_events(log);
+        }
     }
     let run = fly(
         &scenario,

@@ -56,6 +56,12 @@ impl Endpoint for Armed {
             telemetry: *self.0.telemetry(),
         })
     }
+
+    fn take_events(&mut self, log: &mut sim_core::endpoint::EventLog) {
+        while let Some(e) = self.0.pop_event() {
+            log.push(e);
+        }
+    }
 }
 
 #[test]

@@ -125,6 +125,8 @@ pub unsafe extern "C" fn dsr_node_init_f64(
             // Not in the C struct (v1): the built-in bound; a host's upload may set it
             // (node key 0xF003).
             max_step_jump: controller_node::DEFAULT_MAX_STEP_JUMP,
+            // Not in the C struct (v1) either: the built-in rate; node key 0xF004.
+            housekeeping_every: controller_node::DEFAULT_HOUSEKEEPING_EVERY,
             f64_frames: ncfg.f64_frames != 0,
             build_id: ncfg.build_id,
         };

@@ -41,6 +41,10 @@ pub struct NodeCounters {
     pub telemetry_sent: u32,
     /// Heartbeat frames sent.
     pub heartbeats_sent: u32,
+    /// Housekeeping frames sent.
+    pub housekeeping_sent: u32,
+    /// Event frames sent (each drained from the controller's queue).
+    pub events_sent: u32,
     /// Watchdog trips.
     pub watchdog_trips: u32,
     /// Frames that could not be encoded (a defect if non-zero).

@@ -54,11 +54,13 @@ mod handshake;
 pub mod node_keys;
 mod settings;
 mod stepping;
+mod records;
 mod telemetry;
 mod watchdog;
 
 pub use counters::NodeCounters;
-pub use settings::{NodeConfig, DEFAULT_MAX_STEP_JUMP};
+pub use records::EVENTS_PER_STEP;
+pub use settings::{NodeConfig, DEFAULT_HOUSEKEEPING_EVERY, DEFAULT_MAX_STEP_JUMP};
 
 use config_upload::MARK_WORDS;
 use counters::inc;
@@ -306,7 +308,9 @@ impl<T: Real> Node<T> {
             | Message::ConfigAck(_)
             | Message::ActuatorCommandF32(_)
             | Message::ActuatorCommandF64(_)
-            | Message::Telemetry(_) => {
+            | Message::Telemetry(_)
+            | Message::Housekeeping(_)
+            | Message::Event(_) => {
                 inc(&mut self.counters.unsupported);
                 self.nack(&h, NackReason::Unsupported, out);
             }

@@ -14,15 +14,24 @@ pub const TELEMETRY_EVERY: u16 = 0xF001;
 pub const HEARTBEAT_PERIOD: u16 = 0xF002;
 /// [`NodeConfig::max_step_jump`], integer steps: 1 ..= 2³² − 1.
 pub const MAX_STEP_JUMP: u16 = 0xF003;
+/// [`NodeConfig::housekeeping_every`], integer steps: 0 (off) ..= 2³² − 1.
+pub const HOUSEKEEPING_EVERY: u16 = 0xF004;
 
 /// Every node key, in order.
-pub const KEYS: [u16; 4] = [WATCHDOG, TELEMETRY_EVERY, HEARTBEAT_PERIOD, MAX_STEP_JUMP];
+pub const KEYS: [u16; 5] = [
+    WATCHDOG,
+    TELEMETRY_EVERY,
+    HEARTBEAT_PERIOD,
+    MAX_STEP_JUMP,
+    HOUSEKEEPING_EVERY,
+];
 /// Their names, as in PROTOCOL.md.
-pub const NAMES: [&str; 4] = [
+pub const NAMES: [&str; 5] = [
     "node.watchdog",
     "node.telemetry_every",
     "node.heartbeat_period",
     "node.max_step_jump",
+    "node.housekeeping_every",
 ];
 
 /// Position of `key` in [`KEYS`].
@@ -67,6 +76,7 @@ pub fn set(cfg: &mut NodeConfig, key: u16, value: f64) -> Result<(), KeyError> {
         TELEMETRY_EVERY => cfg.telemetry_every = count(value, 0.0).map_err(at)?,
         HEARTBEAT_PERIOD => cfg.heartbeat_every_us = seconds_us(value, 0.01, 3600.0).map_err(at)?,
         MAX_STEP_JUMP => cfg.max_step_jump = count(value, 1.0).map_err(at)?,
+        HOUSEKEEPING_EVERY => cfg.housekeeping_every = count(value, 0.0).map_err(at)?,
         _ => return Err(KeyErrorKind::UnknownKey.at(key)),
     }
     Ok(())
@@ -79,6 +89,7 @@ pub fn get(cfg: &NodeConfig, key: u16) -> Option<f64> {
         TELEMETRY_EVERY => f64::from(cfg.telemetry_every),
         HEARTBEAT_PERIOD => cfg.heartbeat_every_us as f64 / 1e6,
         MAX_STEP_JUMP => f64::from(cfg.max_step_jump),
+        HOUSEKEEPING_EVERY => f64::from(cfg.housekeeping_every),
         _ => return None,
     })
 }

@@ -17,6 +17,9 @@ pub struct NodeConfig {
     /// stream, never a loss the host rides through: the controller's time is `k · dt`, and
     /// a jump to `k = 2³² − 1` would put it at the end of the mission in one step.
     pub max_step_jump: u32,
+    /// The controller's housekeeping record every N steps (on `k % N == 0`); 0 = off.
+    /// Events are sent as they come, at most [`crate::EVENTS_PER_STEP`] after each step.
+    pub housekeeping_every: u32,
     /// Accept the f64 frame variants (a UART build may refuse them: Nack Unsupported).
     pub f64_frames: bool,
     /// Build identifier sent in HelloAck.
@@ -30,11 +33,16 @@ impl Default for NodeConfig {
             telemetry_every: 10,
             heartbeat_every_us: 1_000_000,
             max_step_jump: DEFAULT_MAX_STEP_JUMP,
+            housekeeping_every: DEFAULT_HOUSEKEEPING_EVERY,
             f64_frames: true,
             build_id: 0,
         }
     }
 }
+
+/// Default [`NodeConfig::housekeeping_every`]: 1000 steps (1 Hz at the paper's 1 kHz, the
+/// rate of a cFS housekeeping request).
+pub const DEFAULT_HOUSEKEEPING_EVERY: u32 = 1000;
 
 /// Default [`NodeConfig::max_step_jump`]: 1000 steps (1 s at the paper's 1 kHz), ten
 /// times the longest link cut the system tests ride through, far below a stage of the

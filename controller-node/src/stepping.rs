@@ -89,6 +89,11 @@ impl<T: Real> Node<T> {
         if every > 0 && s.k.is_multiple_of(every) {
             self.send_telemetry(s.k, out);
         }
+        self.send_events(out);
+        let every = self.cfg.housekeeping_every;
+        if every > 0 && s.k.is_multiple_of(every) {
+            self.send_housekeeping(out);
+        }
     }
 
     pub(crate) fn answer_of(&mut self, k: u32, o: &Output<T>, f64_wire: bool) -> Answer {

@@ -39,7 +39,42 @@ impl EventId {
     pub const fn fault(bit: u32) -> EventId {
         EventId(Self::FAULT_BASE + bit as u16)
     }
+
+    /// The dictionary's name of this ID; `None` for an ID not defined.
+    pub fn name(self) -> Option<&'static str> {
+        Some(match self {
+            Self::MODE_CHANGED => "MODE_CHANGED",
+            Self::STAGE_CHANGED => "STAGE_CHANGED",
+            Self::COMMAND_ACCEPTED => "COMMAND_ACCEPTED",
+            Self::COMMAND_IGNORED => "COMMAND_IGNORED",
+            Self::CONFIG_LOADED => "CONFIG_LOADED",
+            Self::CONFIG_REFUSED => "CONFIG_REFUSED",
+            EventId(id) => {
+                return FAULT_EVENT_NAMES
+                    .get(usize::from(id.wrapping_sub(Self::FAULT_BASE)))
+                    .copied()
+            }
+        })
+    }
 }
+
+/// The fault events' names, index = bit (`FAULT_` and the dictionary's fault name).
+pub const FAULT_EVENT_NAMES: [&str; Faults::COUNT] = [
+    "FAULT_INPUT_NON_FINITE",
+    "FAULT_INPUT_OUT_OF_RANGE",
+    "FAULT_TIME_NOT_MONOTONIC",
+    "FAULT_MODEL_SINGULAR",
+    "FAULT_FUNNEL_EDGE",
+    "FAULT_FUNNEL_WIDENED",
+    "FAULT_DISTRIBUTION_SINGULAR",
+    "FAULT_OUTPUT_NON_FINITE",
+    "FAULT_SAFE_MODE",
+    "FAULT_WATCHDOG",
+    "FAULT_FORCE_UNREACHABLE",
+    "FAULT_TIME_JUMP",
+    "FAULT_ACTUATOR_MISMATCH",
+    "FAULT_START_REFUSED",
+];
 
 /// `CONFIG_REFUSED`'s argument: not while Active.
 pub const CONFIG_REFUSED_BUSY: u32 = 1;

@@ -51,8 +51,8 @@ pub struct Dictionary {
     pub faults: Vec<Fault>,
     /// Nack `reason` codes.
     pub nack_reasons: Vec<Code>,
-    /// Events (none yet).
-    pub events: Events,
+    /// Events (`controller::events`, `DSR_EVENT_*`, the Event message).
+    pub events: Vec<EventDef>,
     /// Message types and payload layouts.
     pub messages: Vec<MessageDef>,
     /// Telemetry channels.
@@ -99,10 +99,12 @@ pub struct Bit {
     pub meaning: String,
 }
 
-/// How grave a fault is.
+/// How grave a fault or an event is.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Severity {
+    /// A nominal change (events only).
+    Info,
     /// The step is controlled, degraded.
     Warning,
     /// The step (or the start) is refused: safe output.
@@ -127,12 +129,20 @@ pub struct Fault {
     pub meaning: String,
 }
 
-/// Events: none defined yet.
+/// An event: a change the controller reports once, with a stable ID.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Events {
-    /// Event IDs (empty).
-    pub ids: Vec<Code>,
+pub struct EventDef {
+    /// Stable ID (`controller::EventId`, `DSR_EVENT_*`, the Event message's `id`).
+    pub id: u16,
+    /// Name.
+    pub name: String,
+    /// How grave.
+    pub severity: Severity,
+    /// What the 32-bit argument holds.
+    pub arg: String,
+    /// What it means.
+    pub meaning: String,
 }
 
 /// A message type and its payload layout.

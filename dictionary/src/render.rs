@@ -264,6 +264,37 @@ pub fn blocks(d: &Dictionary) -> Vec<(String, String)> {
         "nack-reasons".to_owned(),
         codes(&["code", "name", "meaning"], &d.nack_reasons, str::to_owned),
     ));
+    out.push((
+        "events".to_owned(),
+        table(
+            &["id", "name", "severity", "arg", "meaning"],
+            d.events.iter().map(|e| {
+                vec![
+                    format!("`0x{:04X}`", e.id),
+                    e.name.clone(),
+                    format!("{:?}", e.severity).to_lowercase(),
+                    e.arg.clone(),
+                    e.meaning.clone(),
+                ]
+            }),
+        ),
+    ));
+    out.push((
+        "node-keys".to_owned(),
+        table(
+            &["key", "name", "type", "unit", "range", "built-in"],
+            d.node_keys.iter().map(|k| {
+                vec![
+                    format!("`0x{:04x}`", k.id),
+                    format!("`{}`", k.name),
+                    k.ty.clone(),
+                    k.unit.clone(),
+                    k.range.clone(),
+                    k.default.to_string(),
+                ]
+            }),
+        ),
+    ));
     out
 }
 

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use crate::endpoint::Endpoint;
+use crate::endpoint::{Endpoint, EventLog};
 use crate::plant::{CaptureReport, Plant, PlantError};
 use crate::scenario::Scenario;
 use crate::trace::{NavRow, TraceRow};
@@ -54,6 +54,8 @@ pub struct RunRecord {
     pub wall_time: f64,
     /// Time since capture at which the controller first reported Active (s).
     pub enabled_at: Option<f64>,
+    /// The controller's events.
+    pub events: EventLog,
 }
 
 /// How a flight ended.
@@ -149,6 +151,8 @@ pub struct Flown {
     pub wall_time: f64,
     /// Time since capture at which the controller first reported Active (s).
     pub enabled_at: Option<f64>,
+    /// The controller's events.
+    pub events: EventLog,
     /// How it ended.
     pub ending: Ending,
 }
@@ -174,6 +178,7 @@ pub fn fly_observed(
             capture: flown.capture,
             wall_time: flown.wall_time,
             enabled_at: flown.enabled_at,
+            events: flown.events,
         },
         ending: flown.ending,
     })
@@ -216,6 +221,7 @@ pub fn fly_each(
     let mut actuators = Actuators::new(scenario.actuators);
     let mut made = 0u64;
     let mut enabled_at = None;
+    let mut events = EventLog::default();
     let mut ending = Ending::Complete;
     let start = Instant::now();
     for k in 0..=steps {
@@ -245,6 +251,7 @@ pub fn fly_each(
                 break;
             }
         };
+        endpoint.take_events(&mut events);
         let out = &reply.output;
         if enabled_at.is_none() && out.status.enabled() {
             enabled_at = Some(t);
@@ -340,6 +347,7 @@ pub fn fly_each(
         capture,
         wall_time: start.elapsed().as_secs_f64(),
         enabled_at,
+        events,
         ending,
     })
 }

@@ -2,7 +2,7 @@
 //! its [`Reply`], and the controller in this process in `f64` ([`InProcess`]) and `f32`
 //! ([`InProcessF32`]). Across a link the endpoint is `link::HostLink`.
 
-use controller::{Measurements, NavConfig, NavTelemetry, Output, Sensors, Telemetry};
+use controller::{Event, Measurements, NavConfig, NavTelemetry, Output, Sensors, Telemetry};
 
 use crate::error::{F32ConfigError, LinkError};
 
@@ -15,6 +15,42 @@ pub struct Reply {
     pub output: Output<f64>,
     /// The step's telemetry.
     pub telemetry: Telemetry<f64>,
+}
+
+/// The controller's events of a flight, as its endpoint delivered them: in process
+/// drained from the controller after each step, across a link as the node sent them.
+/// Bounded: beyond [`EventLog::CAPACITY`] events are counted, not kept.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventLog {
+    /// The events, oldest first.
+    pub events: Vec<Event<f64>>,
+    /// Events not kept (the log was full).
+    pub lost: u64,
+}
+
+impl EventLog {
+    /// Events kept at most (a flight of hours raises a few per minute).
+    pub const CAPACITY: usize = 1 << 16;
+
+    /// Keeps `e`, or counts it when full.
+    pub fn push(&mut self, e: Event<f64>) {
+        if self.events.len() < Self::CAPACITY {
+            self.events.push(e);
+        } else {
+            self.lost += 1;
+        }
+    }
+}
+
+/// An `f32` controller's event widened.
+pub fn widen(e: Event<f32>) -> Event<f64> {
+    Event {
+        id: e.id,
+        severity: e.severity,
+        step: e.step,
+        t: f64::from(e.t),
+        arg: e.arg,
+    }
 }
 
 /// Something that turns a sensor frame into an actuator output: the controller in this
@@ -41,6 +77,9 @@ pub trait Endpoint {
         let _ = nav;
         Err(LinkError::NoFlightFrame)
     }
+
+    /// Moves the controller's events that arrived since the last call into `log`.
+    fn take_events(&mut self, log: &mut EventLog);
 }
 
 /// The controller in this process.
@@ -70,6 +109,12 @@ impl Endpoint for InProcess {
 
     fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
         self.0.set_navigation(*nav).map_err(LinkError::Navigation)
+    }
+
+    fn take_events(&mut self, log: &mut EventLog) {
+        while let Some(e) = self.0.pop_event() {
+            log.push(e);
+        }
     }
 }
 
@@ -101,6 +146,12 @@ pub fn config_f32(
 }
 
 impl Endpoint for InProcessF32 {
+    fn take_events(&mut self, log: &mut EventLog) {
+        while let Some(e) = self.0.pop_event() {
+            log.push(widen(e));
+        }
+    }
+
     fn exchange(&mut self, _k: u64, s: &Sensors<f64>) -> Result<Reply, LinkError> {
         let o = self.0.step(&Sensors {
             t: s.t as f32,

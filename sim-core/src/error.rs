@@ -203,7 +203,7 @@ impl fmt::Display for LinkError {
             ),
             LinkError::InjectUnknown { key } => write!(
                 f,
-                "--inject: unknown key `{key}`; faults: corrupt, drop, frame_drop, duplicate, delay, delay_ms, cut_at, cut_for, seed; link: wire, retry_ms, step_timeout_ms, attempts, dead_ms, telemetry_every, telemetry_wait_ms, watchdog_ms, heartbeat_ms, max_step_jump, setup_timeout_ms, baud, node"
+                "--inject: unknown key `{key}`; faults: corrupt, drop, frame_drop, duplicate, delay, delay_ms, cut_at, cut_for, seed; link: wire, retry_ms, step_timeout_ms, attempts, dead_ms, telemetry_every, telemetry_wait_ms, watchdog_ms, heartbeat_ms, max_step_jump, housekeeping_every, setup_timeout_ms, baud, node"
             ),
             LinkError::DelayOnLoopback => f.write_str(
                 "--inject delay/delay_ms: not on --link loopback, whose node answers at once on the simulated clock (a wall-clock delay makes every request time out and be retransmitted); use --link pipe or tcp:HOST:PORT to delay frames",

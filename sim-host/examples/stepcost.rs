@@ -44,6 +44,12 @@ impl Endpoint for Sampler {
             telemetry: *self.ctrl.telemetry(),
         })
     }
+
+    fn take_events(&mut self, log: &mut sim_core::endpoint::EventLog) {
+        while let Some(e) = self.ctrl.pop_event() {
+            log.push(e);
+        }
+    }
 }
 
 fn main() {

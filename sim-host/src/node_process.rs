@@ -54,6 +54,9 @@ pub struct NodeArgs {
     /// Largest accepted advance of the sensor step index (steps; PROTOCOL.md §15.3).
     #[arg(long, default_value_t = controller_node::DEFAULT_MAX_STEP_JUMP)]
     pub max_step_jump: u32,
+    /// The controller's housekeeping record every N steps (0 = off).
+    #[arg(long, default_value_t = controller_node::DEFAULT_HOUSEKEEPING_EVERY)]
+    pub housekeeping_every: u32,
     /// Refuse the f64 frames (as a UART build would).
     #[arg(long)]
     pub f32_only: bool,
@@ -106,11 +109,12 @@ impl Logger {
             self.commits = c.commits;
             let n = node.node_config();
             warn(&format!(
-                "controller-node: configuration committed (watchdog {} ms, telemetry every {} steps, heartbeat {} ms, max step jump {})",
+                "controller-node: configuration committed (watchdog {} ms, telemetry every {} steps, heartbeat {} ms, max step jump {}, housekeeping every {} steps)",
                 n.watchdog_us as f64 / 1000.0,
                 n.telemetry_every,
                 n.heartbeat_every_us as f64 / 1000.0,
-                n.max_step_jump
+                n.max_step_jump,
+                n.housekeeping_every
             ));
         }
         let refused = c.unconfigured.saturating_add(c.implausible_k);
@@ -230,6 +234,7 @@ pub fn run(cli: &NodeArgs) -> Result<(), NodeError> {
         telemetry_every: cli.telemetry_every,
         heartbeat_every_us: period_us("--heartbeat-ms", cli.heartbeat_ms)?,
         max_step_jump: cli.max_step_jump,
+        housekeeping_every: cli.housekeeping_every,
         f64_frames: !cli.f32_only,
         build_id: 0,
     };

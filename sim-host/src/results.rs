@@ -41,6 +41,7 @@ fn is_result_name(name: &str) -> bool {
     matches!(
         name,
         "trace.csv"
+            | EVENTS_FILE
             | "summary.json"
             | MARKER
             | COMPLETE
@@ -59,10 +60,43 @@ fn is_law_file(name: &str) -> bool {
     matches!(
         name,
         "trace.csv"
+            | EVENTS_FILE
             | "summary.json"
             | crate::provenance::BUILD_FILE
             | crate::provenance::SCENARIO_FILE
     ) || is_figure(name)
+}
+
+/// The controller's events of a run, one row each (`step,t,id,name,severity,arg`).
+pub const EVENTS_FILE: &str = "events.csv";
+
+/// Writes the events of a run as CSV: the dictionary's ID (hex) and name, the severity's
+/// name, the step count and time the controller stamped, the argument (hex); a last
+/// line `# not kept: N` when the log was full.
+pub fn write_events(path: &Path, log: &sim_core::endpoint::EventLog) -> Result<(), ResultsError> {
+    use std::fmt::Write as _;
+    let mut s = String::from("step,t,id,name,severity,arg\n");
+    for e in &log.events {
+        let severity = match e.severity {
+            controller::Severity::Info => "info",
+            controller::Severity::Warning => "warning",
+            controller::Severity::Error => "error",
+            controller::Severity::Critical => "critical",
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{:#06x},{},{severity},{:#x}",
+            e.step,
+            e.t,
+            e.id.0,
+            e.id.name().unwrap_or("UNKNOWN"),
+            e.arg
+        );
+    }
+    if log.lost > 0 {
+        let _ = writeln!(s, "# not kept: {}", log.lost);
+    }
+    std::fs::write(path, s).map_err(ResultsError::io(path))
 }
 
 /// The names in an unmarked folder that are not results, looked at in depth: a `ppc/` or
@@ -387,9 +421,11 @@ pub fn write_run(dir: &Path, run: &Finished) -> Result<Vec<PathBuf>, ResultsErro
     let trace = dir.join("trace.csv");
     let f = File::create(&trace).map_err(ResultsError::io(&trace))?;
     write_csv(&run.record.rows, BufWriter::new(f)).map_err(ResultsError::io(&trace))?;
+    let events = dir.join(EVENTS_FILE);
+    write_events(&events, &run.record.events)?;
     let summary = dir.join("summary.json");
     write_summary(&summary, &run.summary)?;
-    Ok(vec![trace, summary])
+    Ok(vec![trace, events, summary])
 }
 
 /// Writes `summary.json` (pretty JSON, one trailing newline).

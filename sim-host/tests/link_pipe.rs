@@ -59,6 +59,19 @@ fn pipe_lockstep_f64_reproduces_the_in_process_mission_bit_for_bit() {
         }
     }
     let s = *pipe.stats();
+    // The controller's events cross the link whole and in order: the same as in process
+    // (the motors started, stages 2 and 3 began), and one housekeeping record a second.
+    let ids: Vec<_> = expected.events.events.iter().map(|e| e.id).collect();
+    assert!(ids.contains(&controller::EventId::MODE_CHANGED), "{ids:?}");
+    assert!(ids.contains(&controller::EventId::STAGE_CHANGED), "{ids:?}");
+    assert_eq!(got.events, expected.events);
+    assert_eq!(s.events_received, expected.events.events.len() as u64);
+    // k = 0, 1000, ..., 25000; the last may still be on its way when the flight ends.
+    assert!((25..=26).contains(&s.housekeeping_received), "{s:?}");
+    let hk = pipe.housekeeping().copied().unwrap();
+    assert_eq!(hk.steps % 1000, 1, "{hk:?}");
+    assert_eq!((hk.refused, hk.mode, hk.stage, hk.activations), (0, 1, 3, 1));
+    assert!((hk.t - (hk.steps - 1) as f64 * 1e-3).abs() < 1e-9, "{hk:?}");
     assert_eq!(s.answered, s.steps);
     assert_eq!(s.lost_steps, 0);
     assert!(

@@ -114,3 +114,35 @@ fn one_code_per_mode_command_on_the_wire_and_in_the_c_abi() {
     let ours: Vec<_> = d.modes.iter().map(|c| (c.code, c.name.clone())).collect();
     assert_eq!(ours, modes, "DSR_MODE_*");
 }
+
+#[test]
+fn events_are_the_controllers() {
+    use controller::events::{EventId, Severity as Sev, FAULT_EVENT_NAMES, FAULT_SEVERITY};
+    use dsr_dictionary::Severity;
+    let d = dict();
+    let sev = |s: Sev| match s {
+        Sev::Info => Severity::Info,
+        Sev::Warning => Severity::Warning,
+        Sev::Error => Severity::Error,
+        Sev::Critical => Severity::Critical,
+    };
+    // Every ID the dictionary lists has the controller's name, and no other ID has one.
+    let ours: Vec<_> = d.events.iter().map(|e| (e.id, e.name.as_str())).collect();
+    let rust: Vec<_> = (0..=u16::MAX)
+        .filter_map(|id| EventId(id).name().map(|n| (id, n)))
+        .collect();
+    assert_eq!(ours, rust, "event IDs and names");
+    for e in &d.events {
+        assert!(!e.arg.is_empty() && !e.meaning.is_empty(), "{}", e.name);
+    }
+    // A fault's event: its name and severity are the fault's; every fault has one.
+    assert_eq!(FAULT_SEVERITY.len(), d.faults.len());
+    for f in &d.faults {
+        let id = EventId::fault(f.bit);
+        let e = d.events.iter().find(|e| e.id == id.0).expect("fault event");
+        assert_eq!(e.name, format!("FAULT_{}", f.name));
+        assert_eq!(FAULT_EVENT_NAMES[f.bit as usize], e.name);
+        assert_eq!(e.severity, f.severity, "{}", e.name);
+        assert_eq!(sev(FAULT_SEVERITY[f.bit as usize]), f.severity, "{}", f.name);
+    }
+}

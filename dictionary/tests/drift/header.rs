@@ -110,4 +110,30 @@ fn header_constants_are_the_dictionarys() {
         "one DSR_KEY_* per key, names unique"
     );
     assert_eq!(keys, ours, "DSR_KEY_*");
+    // Events: one define per non-fault ID, the fault events from their base.
+    let mut events = expect(
+        d.events
+            .iter()
+            .filter(|e| !e.name.starts_with("FAULT_"))
+            .map(|e| (e.name.clone(), u64::from(e.id)))
+            .collect(),
+    );
+    events.insert(
+        "FAULT_BASE".to_owned(),
+        u64::from(controller::EventId::FAULT_BASE),
+    );
+    events.insert(
+        "QUEUE_CAPACITY".to_owned(),
+        controller::events::EVENT_CAPACITY as u64,
+    );
+    assert_eq!(prefixed(&defs, "DSR_EVENT_"), events, "DSR_EVENT_*");
+    let severities: BTreeMap<String, u64> = [("INFO", 0), ("WARNING", 1), ("ERROR", 2), ("CRITICAL", 3)]
+        .into_iter()
+        .map(|(n, v)| (n.to_owned(), v))
+        .collect();
+    assert_eq!(prefixed(&defs, "DSR_SEVERITY_"), severities, "DSR_SEVERITY_*");
+    for e in &d.events {
+        let code = severities[&format!("{:?}", e.severity).to_uppercase()];
+        assert!(code <= 3, "{}", e.name);
+    }
 }

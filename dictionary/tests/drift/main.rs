@@ -12,8 +12,9 @@ use controller_node::NodeConfig;
 use dsr_dictionary::{Dictionary, Range};
 use hil_protocol::message::status_flags;
 use hil_protocol::{
-    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Heartbeat, Hello,
-    Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry,
+    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, Heartbeat,
+    Hello, Housekeeping, Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame,
+    Telemetry,
 };
 
 mod codes;
@@ -100,6 +101,6 @@ fn field_ranges_are_what_the_decoder_accepts() {
             }
         }
     }
-    // role (Hello, HelloAck), mode, reason.
-    assert_eq!(checked, 4 * 256);
+    // role (Hello, HelloAck), mode, reason; Housekeeping's mode and stage, Event's severity.
+    assert_eq!(checked, 7 * 256);
 }

@@ -13,7 +13,7 @@ from pathlib import Path
 import crc32c
 
 # Little-endian struct codes of the dictionary's field types.
-STRUCT = {"u8": "<B", "u16": "<H", "u32": "<I", "f32": "<f", "f64": "<d"}
+STRUCT = {"u8": "<B", "u16": "<H", "u32": "<I", "u64": "<Q", "f32": "<f", "f64": "<d"}
 
 
 class DictionaryError(Exception):

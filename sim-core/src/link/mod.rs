@@ -67,9 +67,10 @@ impl std::str::FromStr for LinkSpec {
 /// (simulated seconds; no `cut_for` = for good), `seed=S`; applied on the host side of
 /// the byte stream in both directions. Link keys: `wire=f32|f64`, `retry_ms`,
 /// `step_timeout_ms`, `attempts`, `dead_ms` (0 = never abort), `telemetry_every`,
-/// `telemetry_wait_ms`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`, `setup_timeout_ms`,
-/// `baud`, `node=PATH` (the `controller-node` executable for `pipe`). The node settings
-/// (`telemetry_every`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`) are uploaded to the
+/// `telemetry_wait_ms`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`, `housekeeping_every`,
+/// `setup_timeout_ms`, `baud`, `node=PATH` (the `controller-node` executable for `pipe`). The
+/// node settings (`telemetry_every`, `watchdog_ms`, `heartbeat_ms`, `max_step_jump`,
+/// `housekeeping_every`) are uploaded to the
 /// node with the configuration on every link, so both ends agree (PROTOCOL.md §15.2).
 #[derive(Clone, Debug)]
 pub struct LinkOptions {
@@ -127,6 +128,8 @@ pub struct Settings {
     pub heartbeat_ms: f64,
     /// The node's plausible step jump (steps), uploaded to the node.
     pub max_step_jump: u32,
+    /// The controller's housekeeping record every N steps (0 = off), uploaded to the node.
+    pub housekeeping_every: u32,
     /// Handshake and upload: give up after this long.
     pub setup_timeout: Duration,
     /// Handshake and upload: most transmissions of one request.
@@ -175,6 +178,7 @@ impl Settings {
             },
             heartbeat_ms: 100.0,
             max_step_jump: DEFAULT_MAX_STEP_JUMP,
+            housekeeping_every: controller_node::DEFAULT_HOUSEKEEPING_EVERY,
             setup_timeout: Duration::from_secs(10),
             setup_attempts: 10_000,
             uploads: 20,
@@ -220,6 +224,7 @@ impl Settings {
             "watchdog_ms" => self.watchdog_ms = num(value)?,
             "heartbeat_ms" => self.heartbeat_ms = num(value)?,
             "max_step_jump" => self.max_step_jump = int(value)?,
+            "housekeeping_every" => self.housekeeping_every = int(value)?,
             "setup_timeout_ms" => self.setup_timeout = ms(value)?,
             "baud" => self.baud = int(value)?,
             "node" => self.node = Some(PathBuf::from(value)),
@@ -235,6 +240,7 @@ impl Settings {
             telemetry_every: self.telemetry_every,
             heartbeat_every_us: (self.heartbeat_ms * 1000.0).round() as u64,
             max_step_jump: self.max_step_jump,
+            housekeeping_every: self.housekeeping_every,
             f64_frames: true,
             build_id: 0,
         }
@@ -289,6 +295,12 @@ pub fn parse_inject(
             node_keys::MAX_STEP_JUMP,
             f64::from(settings.max_step_jump),
             "1 or more steps",
+        ),
+        (
+            "housekeeping_every",
+            node_keys::HOUSEKEEPING_EVERY,
+            f64::from(settings.housekeeping_every),
+            "0 (off) or more steps",
         ),
     ];
     let mut scratch = settings.node_config();

@@ -10,7 +10,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::console::{self, Failure};
 use crate::error::{FlagError, ResultsError};
-use crate::results::{law_name, write_figures, write_summary, Finished, ResultsDir};
+use crate::results::{
+    law_name, write_events, write_figures, write_summary, Finished, ResultsDir, EVENTS_FILE,
+};
 use sim_core::closed_loop::{fly_observed, Ending, Verdict};
 use sim_core::endpoint::{Endpoint, InProcess, InProcessF32};
 use sim_core::link::LinkOptions;
@@ -242,6 +244,17 @@ fn fly_streaming(
             lost = Some(e);
         }
     }
+    let mut lost = lost.map(|source| ResultsError::Io { path, source });
+    if let Err(e) = write_events(&dir.join(EVENTS_FILE), &flight.record.events) {
+        lost.get_or_insert(e);
+    }
+    if flight.record.events.lost > 0 {
+        console::warn(&format!(
+            "sim-host: {} controller events not kept (the log holds {})",
+            flight.record.events.lost,
+            sim_core::endpoint::EventLog::CAPACITY
+        ));
+    }
     let mut summary = summarize(scenario, law_name(law), &flight.record);
     summary.run = RunStatus::of(&ending, &flight.record.rows, planned(scenario));
     Ok((
@@ -251,6 +264,6 @@ fn fly_streaming(
             summary,
         },
         ending,
-        lost.map(|source| ResultsError::Io { path, source }),
+        lost,
     ))
 }

@@ -271,6 +271,12 @@ impl<T: Transport> HostLink<T> {
 }
 
 impl<T: Transport> Endpoint for HostLink<T> {
+    fn take_events(&mut self, log: &mut crate::endpoint::EventLog) {
+        for e in self.events.drain(..) {
+            log.push(e);
+        }
+    }
+
     fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError> {
         let kw = u32::try_from(k).map_err(|_| LinkError::StepIndex(k))?;
         self.last_k = k;

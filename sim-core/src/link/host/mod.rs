@@ -66,6 +66,12 @@ pub struct Stats {
     pub telemetry_missing: u64,
     /// Heartbeats received from the node.
     pub heartbeats_received: u64,
+    /// Housekeeping frames received.
+    pub housekeeping_received: u64,
+    /// Event frames received.
+    pub events_received: u64,
+    /// Events received but not kept (the host's buffer full between two steps).
+    pub events_lost: u64,
     /// Nacks received outside the setup.
     pub nacks: u64,
     /// Full configuration uploads started.
@@ -78,6 +84,27 @@ pub struct Stats {
 
 /// Setup answers kept while waiting for the one asked for.
 const SETUP_BACKLOG: usize = 64;
+/// Events held between two steps at most: a node sends at most
+/// `controller_node::EVENTS_PER_STEP` a step, the controller's queue holds 16.
+const EVENT_BACKLOG: usize = 256;
+
+/// A wire event as the controller's.
+fn event_of(e: &hil_protocol::Event) -> controller::Event<f64> {
+    use controller::{EventId, Severity};
+    controller::Event {
+        id: EventId(e.id),
+        // The decoder refused a severity out of range.
+        severity: match e.severity {
+            0 => Severity::Info,
+            1 => Severity::Warning,
+            2 => Severity::Error,
+            _ => Severity::Critical,
+        },
+        step: e.step,
+        t: e.t,
+        arg: e.arg,
+    }
+}
 
 fn inc(c: &mut u64) {
     *c += 1;
@@ -190,6 +217,10 @@ pub struct HostLink<T: Transport> {
     loss_signal: bool,
     answer: Option<Answer>,
     telemetry: Option<hil_protocol::Telemetry>,
+    /// The last housekeeping record received.
+    housekeeping: Option<hil_protocol::Housekeeping>,
+    /// Events received, not yet taken by the closed loop (bounded: [`EVENT_BACKLOG`]).
+    events: Vec<controller::Event<f64>>,
     setup_msgs: Vec<(u16, Message)>,
     latched: Faults,
     losing: u64,
@@ -246,6 +277,8 @@ impl<T: Transport> HostLink<T> {
             stats: Stats::default(),
             node_heartbeat: None,
             node_rejected: 0,
+            housekeeping: None,
+            events: Vec::new(),
             step_costs: Vec::new(),
             loss_signal: false,
             answer: None,
@@ -274,6 +307,11 @@ impl<T: Transport> HostLink<T> {
     pub fn decoder_counters(&self) -> &Counters {
         self.decoder.counters()
     }
+    /// The last housekeeping record the node sent.
+    pub fn housekeeping(&self) -> Option<&hil_protocol::Housekeeping> {
+        self.housekeeping.as_ref()
+    }
+
     /// The node's last heartbeat (its decoder's counters).
     pub fn node_heartbeat(&self) -> Option<&Heartbeat> {
         self.node_heartbeat.as_ref()
@@ -358,6 +396,19 @@ impl<T: Transport> HostLink<T> {
                 }
                 if self.telemetry.is_none_or(|old| t.k >= old.k) {
                     self.telemetry = Some(t);
+                }
+            }
+            Message::Housekeeping(h) => {
+                inc(&mut self.stats.housekeeping_received);
+                self.housekeeping = Some(h);
+            }
+            Message::Event(e) => {
+                inc(&mut self.stats.events_received);
+                // Bounded: a node flooding events between two steps keeps the oldest.
+                if self.events.len() < EVENT_BACKLOG {
+                    self.events.push(event_of(&e));
+                } else {
+                    inc(&mut self.stats.events_lost);
                 }
             }
             Message::Heartbeat(h) => {

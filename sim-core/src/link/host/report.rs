@@ -46,6 +46,10 @@ impl<T: Transport> HostLink<T> {
             s.heartbeats_received,
             s.nacks
         );
+        r += &format!(
+            "  controller records: {} housekeeping, {} events received ({} not kept)\n",
+            s.housekeeping_received, s.events_received, s.events_lost
+        );
         match &self.node_heartbeat {
             Some(h) => {
                 r += &format!(
