@@ -95,6 +95,7 @@ fn quiet() -> NodeConfig {
         telemetry_every: 0,
         heartbeat_every_us: 0,
         max_step_jump: controller_node::DEFAULT_MAX_STEP_JUMP,
+        housekeeping_every: 0,
         f64_frames: true,
         build_id: 42,
     }

@@ -235,6 +235,8 @@ macro_rules! records {
                     attitude_std: h.attitude_std,
                 }
             }
+            // The f64 struct has a `reserved` word the f32 one does not.
+            #[allow(clippy::needless_update)]
             fn event(e: &Event<$t>) -> $ev {
                 $ev {
                     id: u32::from(e.id.0),

@@ -439,7 +439,10 @@ fn f32_housekeeping_and_events() {
     hk.struct_size = DSR_HOUSEKEEPING_F32_V1_SIZE;
     assert_eq!(unsafe { dsr_get_housekeeping_f32(c, &mut hk) }, DSR_OK);
     assert_eq!((hk.steps, hk.refused, hk.t), (2, 1, 1.6f32));
-    assert_eq!((hk.mode, hk.activations, hk.events_pending), (DSR_MODE_ACTIVE, 1, 2));
+    assert_eq!(
+        (hk.mode, hk.activations, hk.events_pending),
+        (DSR_MODE_ACTIVE, 1, 2)
+    );
     assert_eq!(hk.latched, DSR_FAULT_INPUT_NON_FINITE);
     let mut ev = dsr_event_f32::default();
     assert_eq!(unsafe { dsr_pop_event_f32(c, &mut ev) }, DSR_OK);

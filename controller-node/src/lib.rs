@@ -52,9 +52,9 @@ mod config_upload;
 mod counters;
 mod handshake;
 pub mod node_keys;
+mod records;
 mod settings;
 mod stepping;
-mod records;
 mod telemetry;
 mod watchdog;
 

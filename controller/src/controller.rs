@@ -447,15 +447,21 @@ impl<T: Real> Controller<T> {
     /// the mode is kept, and auto-enable is not re-armed (module doc).
     pub fn reconfigure(&mut self, cfg: Config<T>) -> Result<(), ReconfigureError> {
         if self.st.mode == Mode::Active {
-            self.st
-                .raise(EventId::CONFIG_REFUSED, Severity::Warning, crate::events::CONFIG_REFUSED_BUSY);
+            self.st.raise(
+                EventId::CONFIG_REFUSED,
+                Severity::Warning,
+                crate::events::CONFIG_REFUSED_BUSY,
+            );
             return Err(ReconfigureError::Busy);
         }
         let cfg = match cfg.validated() {
             Ok(cfg) => cfg,
             Err(e) => {
-                self.st
-                    .raise(EventId::CONFIG_REFUSED, Severity::Warning, crate::events::CONFIG_REFUSED_INVALID);
+                self.st.raise(
+                    EventId::CONFIG_REFUSED,
+                    Severity::Warning,
+                    crate::events::CONFIG_REFUSED_INVALID,
+                );
                 return Err(ReconfigureError::Invalid(e));
             }
         };
@@ -534,7 +540,8 @@ impl<T: Real> Controller<T> {
             self.st
                 .raise(EventId::COMMAND_IGNORED, Severity::Warning, code);
         } else {
-            self.st.raise(EventId::COMMAND_ACCEPTED, Severity::Info, code);
+            self.st
+                .raise(EventId::COMMAND_ACCEPTED, Severity::Info, code);
         }
         match cmd {
             Command::Enable => {
@@ -620,7 +627,13 @@ impl<T: Real> Controller<T> {
         }
         self.st.counters.record(faults);
         let t = self.st.last_t.unwrap_or(crate::real::c(f64::NAN));
-        latch_events(faults, self.st.latched, self.st.steps, t, &mut self.st.events);
+        latch_events(
+            faults,
+            self.st.latched,
+            self.st.steps,
+            t,
+            &mut self.st.events,
+        );
         self.st.latched |= faults;
         self.st.last_faults = faults;
         Output {

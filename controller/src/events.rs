@@ -244,6 +244,7 @@ pub fn latch_events<T: Real>(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -282,7 +283,8 @@ mod tests {
         assert_eq!((q.raised(), q.dropped()), (EVENT_CAPACITY as u32 + 5, 5));
         assert_eq!(q.pop().map(|e| e.arg), Some(0));
         q.push(ev(99));
-        let rest: [u32; EVENT_CAPACITY] = core::array::from_fn(|_| q.pop().map_or(u32::MAX, |e| e.arg));
+        let rest: [u32; EVENT_CAPACITY] =
+            core::array::from_fn(|_| q.pop().map_or(u32::MAX, |e| e.arg));
         assert_eq!(rest[EVENT_CAPACITY - 1], 99);
         assert_eq!(rest[0], 1);
         assert_eq!(q.pop(), None);
@@ -295,7 +297,10 @@ mod tests {
         latch_events(f, Faults::NONE, 7, 1.5, &mut q);
         let a = q.pop().unwrap();
         let b = q.pop().unwrap();
-        assert_eq!((a.id, a.severity, a.step, a.arg), (EventId(0x0104), Severity::Warning, 7, f.0));
+        assert_eq!(
+            (a.id, a.severity, a.step, a.arg),
+            (EventId(0x0104), Severity::Warning, 7, f.0)
+        );
         assert_eq!((b.id, b.severity), (EventId(0x010B), Severity::Error));
         assert!(q.is_empty());
         // Already latched: nothing new.

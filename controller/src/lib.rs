@@ -41,8 +41,7 @@ pub mod squeeze;
 
 pub use config::{ActuatorModel, Config, ConfigError, LawKind, MissionMode, Profile};
 pub use controller::{
-    Command, ContactTelemetry, Controller, Housekeeping, Mode, Output, Sensors, Status,
-    Telemetry,
+    Command, ContactTelemetry, Controller, Housekeeping, Mode, Output, Sensors, Status, Telemetry,
 };
 pub use events::{Event, EventId, Severity};
 pub use faults::{FaultCounters, Faults};

@@ -384,4 +384,3 @@ fn document_quotes_the_frozen_vectors() {
         );
     }
 }
-

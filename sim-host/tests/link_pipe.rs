@@ -70,7 +70,10 @@ fn pipe_lockstep_f64_reproduces_the_in_process_mission_bit_for_bit() {
     assert!((25..=26).contains(&s.housekeeping_received), "{s:?}");
     let hk = pipe.housekeeping().copied().unwrap();
     assert_eq!(hk.steps % 1000, 1, "{hk:?}");
-    assert_eq!((hk.refused, hk.mode, hk.stage, hk.activations), (0, 1, 3, 1));
+    assert_eq!(
+        (hk.refused, hk.mode, hk.stage, hk.activations),
+        (0, 1, 3, 1)
+    );
     assert!((hk.t - (hk.steps - 1) as f64 * 1e-3).abs() < 1e-9, "{hk:?}");
     assert_eq!(s.answered, s.steps);
     assert_eq!(s.lost_steps, 0);

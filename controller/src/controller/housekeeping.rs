@@ -88,6 +88,7 @@ impl<T: Real> Controller<T> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use crate::events::{EventId, Severity};
     use crate::{Command, Config, Controller, Faults, Mode, Sensors, Stage};
@@ -122,9 +123,15 @@ mod tests {
         assert_eq!(hk.stage, Stage::Stabilize);
         assert_eq!(hk.faults, Faults::INPUT_NON_FINITE);
         assert!(hk.latched.contains(Faults::INPUT_NON_FINITE));
-        assert_eq!((hk.events_pending, hk.events_raised, hk.events_dropped), (1, 1, 0));
+        assert_eq!(
+            (hk.events_pending, hk.events_raised, hk.events_dropped),
+            (1, 1, 0)
+        );
         let e = ctl.pop_event().unwrap();
-        assert_eq!((e.id, e.severity, e.step, e.t), (EventId(0x0100), Severity::Error, 11, 9.0 * 1e-3));
+        assert_eq!(
+            (e.id, e.severity, e.step, e.t),
+            (EventId(0x0100), Severity::Error, 11, 9.0 * 1e-3)
+        );
         assert_eq!(ctl.pop_event(), None);
         // The same fault again raises no new event; a Reset clears the latch, the record stays.
         ctl.step(&bad);
@@ -147,7 +154,7 @@ mod tests {
             ctl.step(&frame(k as f64 * 1e-3));
         }
         let e = ctl.pop_event().unwrap();
-        assert_eq!((e.id, e.arg, e.step), (EventId::MODE_CHANGED, 0 | 1 << 8, 3));
+        assert_eq!((e.id, e.arg, e.step), (EventId::MODE_CHANGED, 1 << 8, 3));
         ctl.command(Command::Enable);
         ctl.command(Command::Safe);
         ctl.command(Command::Enable);
@@ -162,7 +169,10 @@ mod tests {
             ]
         );
         assert_eq!(ctl.pop_event().map(|e| e.id), Some(EventId(0x0108)));
-        assert_eq!(ctl.pop_event().map(|e| e.id), Some(EventId::COMMAND_IGNORED));
+        assert_eq!(
+            ctl.pop_event().map(|e| e.id),
+            Some(EventId::COMMAND_IGNORED)
+        );
         ctl.step(&frame(4e-3));
         assert_eq!(ctl.pop_event(), None);
         assert_eq!(ctl.reconfigure(Config::paper()), Ok(()));
@@ -186,7 +196,10 @@ mod tests {
             while let Some(e) = ctl.pop_event() {
                 if e.id == EventId::STAGE_CHANGED {
                     assert_eq!(e.t, t);
-                    assert!(e.arg == Stage::Close as u32 && t == t2 || e.arg == Stage::Dock as u32 && t == t3);
+                    assert!(
+                        e.arg == Stage::Close as u32 && t == t2
+                            || e.arg == Stage::Dock as u32 && t == t3
+                    );
                 }
             }
         }

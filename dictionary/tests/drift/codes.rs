@@ -143,6 +143,11 @@ fn events_are_the_controllers() {
         assert_eq!(e.name, format!("FAULT_{}", f.name));
         assert_eq!(FAULT_EVENT_NAMES[f.bit as usize], e.name);
         assert_eq!(e.severity, f.severity, "{}", e.name);
-        assert_eq!(sev(FAULT_SEVERITY[f.bit as usize]), f.severity, "{}", f.name);
+        assert_eq!(
+            sev(FAULT_SEVERITY[f.bit as usize]),
+            f.severity,
+            "{}",
+            f.name
+        );
     }
 }

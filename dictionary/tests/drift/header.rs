@@ -127,11 +127,16 @@ fn header_constants_are_the_dictionarys() {
         controller::events::EVENT_CAPACITY as u64,
     );
     assert_eq!(prefixed(&defs, "DSR_EVENT_"), events, "DSR_EVENT_*");
-    let severities: BTreeMap<String, u64> = [("INFO", 0), ("WARNING", 1), ("ERROR", 2), ("CRITICAL", 3)]
-        .into_iter()
-        .map(|(n, v)| (n.to_owned(), v))
-        .collect();
-    assert_eq!(prefixed(&defs, "DSR_SEVERITY_"), severities, "DSR_SEVERITY_*");
+    let severities: BTreeMap<String, u64> =
+        [("INFO", 0), ("WARNING", 1), ("ERROR", 2), ("CRITICAL", 3)]
+            .into_iter()
+            .map(|(n, v)| (n.to_owned(), v))
+            .collect();
+    assert_eq!(
+        prefixed(&defs, "DSR_SEVERITY_"),
+        severities,
+        "DSR_SEVERITY_*"
+    );
     for e in &d.events {
         let code = severities[&format!("{:?}", e.severity).to_uppercase()];
         assert!(code <= 3, "{}", e.name);

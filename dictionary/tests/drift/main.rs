@@ -12,9 +12,8 @@ use controller_node::NodeConfig;
 use dsr_dictionary::{Dictionary, Range};
 use hil_protocol::message::status_flags;
 use hil_protocol::{
-    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, Heartbeat,
-    Hello, Housekeeping, Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame,
-    Telemetry,
+    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, Heartbeat, Hello,
+    Housekeeping, Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry,
 };
 
 mod codes;

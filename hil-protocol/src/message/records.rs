@@ -150,6 +150,7 @@ impl Event {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use crate::{DecodeError, Message, MessageType};
 
@@ -174,10 +175,16 @@ mod tests {
             msg_type: MessageType::Housekeeping,
         });
         b[54] = 3; // mode
-        assert_eq!(Message::decode_payload(MessageType::Housekeeping, &b[..n]), invalid);
+        assert_eq!(
+            Message::decode_payload(MessageType::Housekeeping, &b[..n]),
+            invalid
+        );
         b[54] = 1;
         b[55] = 0; // stage
-        assert_eq!(Message::decode_payload(MessageType::Housekeeping, &b[..n]), invalid);
+        assert_eq!(
+            Message::decode_payload(MessageType::Housekeeping, &b[..n]),
+            invalid
+        );
 
         let (mut b, n) = payload(&Message::Event(super::Event::default()));
         assert_eq!(n, super::EVENT_LEN);

@@ -366,33 +366,42 @@ pub fn any_message() -> impl Strategy<Value = Message> {
         telemetry().prop_map(Message::Telemetry),
         (
             (any::<u64>(), any::<u64>(), any_f64(), any::<[u32; 5]>()),
-            (any::<u16>(), any::<u32>(), any::<u32>(), 0u8..=2, 1u8..=3, any::<u8>()),
+            (
+                any::<u16>(),
+                any::<u32>(),
+                any::<u32>(),
+                0u8..=2,
+                1u8..=3,
+                any::<u8>()
+            ),
             any::<[u32; 7]>().prop_map(|b| b.map(f32::from_bits)),
         )
-            .prop_map(|((steps, refused, t, w), (pending, raised, dropped, mode, stage, cf), f)| {
-                Message::Housekeeping(Housekeeping {
-                    steps,
-                    refused,
-                    t,
-                    faults: w[0],
-                    latched: w[1],
-                    refused_in_row: w[2],
-                    activations: w[3],
-                    nav_flags: w[4],
-                    events_pending: pending,
-                    events_raised: raised,
-                    events_dropped: dropped,
-                    mode,
-                    stage,
-                    contact_flags: cf,
-                    wheel_momentum: f[0],
-                    contact_theta: [f[1], f[2]],
-                    contact_bias: f[3],
-                    plan_stiffness: f[4],
-                    gyro_bias: f[5],
-                    attitude_std: f[6],
-                })
-            }),
+            .prop_map(
+                |((steps, refused, t, w), (pending, raised, dropped, mode, stage, cf), f)| {
+                    Message::Housekeeping(Housekeeping {
+                        steps,
+                        refused,
+                        t,
+                        faults: w[0],
+                        latched: w[1],
+                        refused_in_row: w[2],
+                        activations: w[3],
+                        nav_flags: w[4],
+                        events_pending: pending,
+                        events_raised: raised,
+                        events_dropped: dropped,
+                        mode,
+                        stage,
+                        contact_flags: cf,
+                        wheel_momentum: f[0],
+                        contact_theta: [f[1], f[2]],
+                        contact_bias: f[3],
+                        plan_stiffness: f[4],
+                        gyro_bias: f[5],
+                        attitude_std: f[6],
+                    })
+                }
+            ),
         (any::<u64>(), any_f64(), any::<u16>(), 0u8..=3, any::<u32>()).prop_map(
             |(step, t, id, severity, arg)| Message::Event(Event {
                 step,
