@@ -1,6 +1,7 @@
 //! The controller node (crate controller-node) message by message: handshake, configuration
 //! and its refusal reasons, sensor frames in both precisions, retransmission, the
-//! watchdog, telemetry decimation, heartbeats and mode commands.
+//! watchdog, telemetry decimation, heartbeats and mode commands; the controller's records
+//! (events and housekeeping) the node sends after its answers.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use controller::config_keys;
@@ -17,6 +18,10 @@ struct Host {
     dec: Decoder,
     node: Node<f64>,
     now: u64,
+    /// The controller's records the node sent, kept apart from the answers (each in the
+    /// order it came; `records_follow_the_answers` checks where they come).
+    events: Vec<hil_protocol::Event>,
+    housekeeping: Vec<hil_protocol::Housekeeping>,
 }
 
 impl Host {
@@ -26,9 +31,28 @@ impl Host {
             dec: Decoder::new(),
             node: Node::new(Config::paper(), cfg).unwrap(),
             now: 0,
+            events: Vec::new(),
+            housekeeping: Vec::new(),
         }
     }
+    /// The node's answer to `bytes`, its records kept apart.
     fn raw(&mut self, bytes: &[u8]) -> Vec<Message> {
+        let mut all = self.raw_all(bytes);
+        all.retain(|m| match m {
+            Message::Event(e) => {
+                self.events.push(*e);
+                false
+            }
+            Message::Housekeeping(h) => {
+                self.housekeeping.push(*h);
+                false
+            }
+            _ => true,
+        });
+        all
+    }
+    /// Everything the node sent for `bytes`, in order.
+    fn raw_all(&mut self, bytes: &[u8]) -> Vec<Message> {
         let mut out = Vec::new();
         self.node
             .on_bytes(self.now, bytes, &mut |b: &[u8]| out.extend_from_slice(b));
@@ -729,4 +753,81 @@ fn the_icd_lists_the_node_keys() {
             "{name} missing from PROTOCOL.md §14.1"
         );
     }
+}
+
+#[test]
+fn records_follow_the_answers() {
+    let mut h = Host::new(NodeConfig {
+        housekeeping_every: 2,
+        ..quiet()
+    });
+    h.session();
+    // The empty commit loaded the configuration: its event waits for the first step.
+    let step = |h: &mut Host, k: u32| {
+        let s = sensors(k);
+        let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
+        let n = h
+            .enc
+            .encode(
+                &Message::SensorFrameF64(SensorFrame {
+                    k,
+                    q: s.q,
+                    qd: s.qd,
+                    fe: s.fe,
+                }),
+                &mut buf,
+            )
+            .unwrap();
+        h.raw_all(&buf[..n])
+    };
+    let m = step(&mut h, 0);
+    assert!(
+        matches!(
+            m.as_slice(),
+            [
+                Message::ActuatorCommandF64(_),
+                Message::Event(e),
+                Message::Housekeeping(hk)
+            ] if e.id == 0x0005 && e.step == 0 && hk.steps == 1 && hk.events_pending == 0
+        ),
+        "{m:?}"
+    );
+    let m = step(&mut h, 1);
+    assert!(
+        matches!(m.as_slice(), [Message::ActuatorCommandF64(_)]),
+        "{m:?}"
+    );
+    // A burst of five events (three commands; Safe adds the mode change and its latch):
+    // at most two after each step, oldest first, none lost.
+    for cmd in [WireMode::Disable, WireMode::Enable, WireMode::Safe] {
+        let (_, m) = h.send(&Message::ModeCommand(cmd));
+        assert!(m.is_empty(), "{m:?}");
+    }
+    let mut ids = Vec::new();
+    for k in 2..6 {
+        let m = step(&mut h, k);
+        let events: Vec<_> = m
+            .iter()
+            .filter_map(|x| match x {
+                Message::Event(e) => Some(e.id),
+                _ => None,
+            })
+            .collect();
+        assert!(events.len() <= controller_node::EVENTS_PER_STEP, "{m:?}");
+        assert!(
+            matches!(m.first(), Some(Message::ActuatorCommandF64(_))),
+            "{m:?}"
+        );
+        ids.extend(events);
+        if k % 2 == 0 {
+            assert!(
+                matches!(m.last(), Some(Message::Housekeeping(hk)) if hk.steps == u64::from(k) + 1),
+                "{m:?}"
+            );
+        }
+    }
+    assert_eq!(ids, [0x0003, 0x0003, 0x0003, 0x0001, 0x0108]);
+    let c = h.node.counters();
+    assert_eq!((c.events_sent, c.housekeeping_sent), (6, 3));
+    assert!(h.node.controller().events().is_empty());
 }

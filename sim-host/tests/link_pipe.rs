@@ -64,8 +64,13 @@ fn pipe_lockstep_f64_reproduces_the_in_process_mission_bit_for_bit() {
     let ids: Vec<_> = expected.events.events.iter().map(|e| e.id).collect();
     assert!(ids.contains(&controller::EventId::MODE_CHANGED), "{ids:?}");
     assert!(ids.contains(&controller::EventId::STAGE_CHANGED), "{ids:?}");
-    assert_eq!(got.events, expected.events);
-    assert_eq!(s.events_received, expected.events.events.len() as u64);
+    // Over the link the setup's configuration upload is loaded first (step 0, no time yet).
+    let (setup, flown) = got.events.events.split_at(1);
+    assert_eq!(setup[0].id, controller::EventId::CONFIG_LOADED);
+    assert_eq!((setup[0].step, setup[0].t.is_nan()), (0, true));
+    assert_eq!(flown, expected.events.events.as_slice());
+    assert_eq!((got.events.lost, expected.events.lost), (0, 0));
+    assert_eq!(s.events_received, got.events.events.len() as u64);
     // k = 0, 1000, ..., 25000; the last may still be on its way when the flight ends.
     assert!((25..=26).contains(&s.housekeeping_received), "{s:?}");
     let hk = pipe.housekeeping().copied().unwrap();

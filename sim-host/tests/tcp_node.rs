@@ -145,7 +145,18 @@ fn a_new_connection_starts_a_fresh_session_and_must_hello_first() -> R {
     }
     a.send(&sensor(0))?;
     let m = a.receive(Duration::from_millis(300));
-    if !matches!(m.as_slice(), [Message::ActuatorCommandF64(_)]) {
+    // The answer, then the controller's records: the configuration loaded (an Event) and
+    // the housekeeping of step k = 0 (every 1000 steps by default).
+    let records = |m: &Message| matches!(m, Message::Event(_) | Message::Housekeeping(_));
+    if !matches!(m.first(), Some(Message::ActuatorCommandF64(_)))
+        || !m[1..].iter().all(records)
+        || !m
+            .iter()
+            .any(|x| matches!(x, Message::Housekeeping(h) if h.steps == 1))
+        || !m
+            .iter()
+            .any(|x| matches!(x, Message::Event(e) if e.id == 0x0005))
+    {
         return Err(format!("first session's frame: {m:?}"));
     }
     drop(a);
@@ -165,7 +176,8 @@ fn a_new_connection_starts_a_fresh_session_and_must_hello_first() -> R {
     b.hello()?;
     b.send(&Message::ConfigCommit(ConfigCommit { count: 0 }))?;
     b.send(&sensor(0))?;
-    let m = b.receive(Duration::from_millis(500));
+    let mut m = b.receive(Duration::from_millis(500));
+    m.retain(|x| !records(x));
     if !matches!(
         m.as_slice(),
         [Message::HelloAck(_), Message::ConfigAck(_), Message::ActuatorCommandF64(a)] if a.k == 0
