@@ -13,6 +13,17 @@ import pytest
 from dsr_ground import FrameDecoder, encode_frame, read_capture
 from dsr_ground.capture import CaptureError
 from dsr_ground.cli import main
+
+
+def same_frames(a, b):
+    """Frames equal field by field, a NaN equal to a NaN (an Event before the first step
+    carries t = NaN)."""
+
+    def key(f):
+        vals = {k: ("nan" if isinstance(v, float) and v != v else v) for k, v in f.values.items()}
+        return (f.version, f.type, f.name, f.seq, f.seq_check, vals)
+
+    return len(a) == len(b) and all(key(x) == key(y) for x, y in zip(a, b))
 from dsr_ground.live import run, tcp_source
 from dsr_ground.records import DictionaryMismatch, check_dictionary, decode_capture
 
@@ -129,7 +140,7 @@ def test_live_tcp_link_decodes_as_the_file(dictionary, clean_capture):
     server.close()
     want = [r.frame for r in decode_capture(dictionary, read_capture(clean_capture[0])).frames
             if r.direction == 1]
-    assert [f.frame for f in got] == want
+    assert same_frames([f.frame for f in got], want)
     assert dec.counters.frames_ok == len(want) and dec.counters.rejected() == 0
 
 
@@ -210,4 +221,4 @@ def test_live_serial_link_decodes_as_the_file(dictionary, clean_capture):
     t.join(5)
     os.close(master)
     os.close(slave)
-    assert [f.frame for f in got] == want and dec.counters.rejected() == 0
+    assert same_frames([f.frame for f in got], want) and dec.counters.rejected() == 0
