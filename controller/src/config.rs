@@ -293,6 +293,15 @@ pub struct InputLimits<T> {
     /// a file: [`InputLimits::DEFAULT_TIME_JUMP`].
     #[cfg_attr(feature = "serde", serde(default = "InputLimits::default_time_jump"))]
     pub time_jump: T,
+    /// Relative tolerance on one control period, in (0, 1): a step whose interval since the
+    /// last taken step differs from `dt` by more than `period_tolerance dt` is flagged
+    /// (`Faults::OFF_PERIOD`) and integrated with its true interval (docs/CONTROLLER.md
+    /// "Time"). Absent from a file: [`InputLimits::DEFAULT_PERIOD_TOLERANCE`].
+    #[cfg_attr(
+        feature = "serde",
+        serde(default = "InputLimits::default_period_tolerance")
+    )]
+    pub period_tolerance: T,
 }
 
 impl<T: Real> InputLimits<T> {
@@ -301,6 +310,13 @@ impl<T: Real> InputLimits<T> {
     /// [`Self::DEFAULT_TIME_JUMP`] as `T`.
     pub fn default_time_jump() -> T {
         c(Self::DEFAULT_TIME_JUMP)
+    }
+    /// A quarter of a period: a scheduler's jitter passes, a missed cycle (2 periods) or a
+    /// frame half a period early does not.
+    pub const DEFAULT_PERIOD_TOLERANCE: f64 = 0.25;
+    /// [`Self::DEFAULT_PERIOD_TOLERANCE`] as `T`.
+    pub fn default_period_tolerance() -> T {
+        c(Self::DEFAULT_PERIOD_TOLERANCE)
     }
 }
 
@@ -535,6 +551,7 @@ impl<T: Real> Config<T> {
                 rate: c(100.0),
                 force: c(1e4),
                 time_jump: c(InputLimits::<T>::DEFAULT_TIME_JUMP),
+                period_tolerance: c(InputLimits::<T>::DEFAULT_PERIOD_TOLERANCE),
             },
             fault_limit: 50,
             filter: FilterConfig::off(),
@@ -727,6 +744,16 @@ impl<T: Real> Config<T> {
         if !(l.time_jump >= T::one()) {
             return Err(err(
                 key_name!("input_limits.time_jump"),
+                ConfigErrorReason::OutOfRange,
+            ));
+        }
+        positive(
+            key_name!("input_limits.period_tolerance"),
+            l.period_tolerance,
+        )?;
+        if !(l.period_tolerance < T::one()) {
+            return Err(err(
+                key_name!("input_limits.period_tolerance"),
                 ConfigErrorReason::OutOfRange,
             ));
         }

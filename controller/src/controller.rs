@@ -7,6 +7,13 @@
 //! prescribed-performance funnel; apply the inner-loop law (PPC with RBF compensation, or
 //! PD); distribute the task command over the actuators; update the network.
 //!
+//! **Time.** A step's time is a float time (`step`: `Sensors::t`, s) or a step count
+//! (`step_at`: `k dt`, checked on exact integers). Its interval since the last taken step
+//! is checked against the period (cadence.rs): one period within
+//! `input_limits.period_tolerance` advances every discrete state by the nominal `dt`;
+//! another interval is flagged `OFF_PERIOD` and integrated as it is (capped at
+//! `input_limits.time_jump` periods).
+//!
 //! **Safe output.** A refused step (non-finite or implausible sensors, time not advancing
 //! or, while driving, jumping by more than `input_limits.time_jump` periods, model or
 //! distribution singular, non-finite result) outputs zero torques: the closed chain
@@ -24,6 +31,7 @@
 mod step;
 mod workspace;
 
+use crate::cadence::{self, Interval, Period};
 use crate::config::{Config, ConfigError};
 use crate::contact::{Estimator, PlanStiffness};
 use crate::faults::{FaultCounters, Faults};
@@ -34,7 +42,7 @@ use crate::mismatch::Residual;
 use crate::mission::Stage;
 use crate::nav::{NavConfig, NavConfigError, NavTelemetry, Navigator};
 use crate::rbf::{Basis, Learning, Weights, NEURONS};
-use crate::real::Real;
+use crate::real::{c, Real};
 use workspace::Workspace;
 
 /// One sensor frame.
@@ -258,7 +266,14 @@ struct State<T: Real> {
     weights: Weights<T>,
     /// `|W|`, kept with the weights (they change only in the update).
     w_norm: T,
+    /// Time of the last step whose time was accepted (s).
     last_t: Option<T>,
+    /// Its step count, when it was a counted step (`step_at`); a float step clears it, and a
+    /// counted step after a float one compares times.
+    last_k: Option<u64>,
+    /// The carrier torque `tau0` last output (N m): what the wheel held over the interval
+    /// until this step.
+    tau0: T,
     refused_in_row: u32,
     counters: FaultCounters,
     latched: Faults,
@@ -269,8 +284,6 @@ struct State<T: Real> {
     stage: Stage,
     rate_filter: RateFilter<T>,
     coordinate_filter: CoordinateFilter<T>,
-    /// Time of the last accepted frame, for the filters' propagation.
-    filtered_t: Option<T>,
     /// The start transition in force (shaped guidance).
     shape: Shape<T>,
     /// Momentum the carrier's wheel has taken from the commanded `tau0` (N m s; kept over
@@ -305,6 +318,8 @@ impl<T: Real> State<T> {
             weights: [[T::zero(); NEURONS]; 4],
             w_norm: T::zero(),
             last_t: None,
+            last_k: None,
+            tau0: T::zero(),
             refused_in_row: 0,
             counters: FaultCounters::default(),
             latched: Faults::NONE,
@@ -313,7 +328,6 @@ impl<T: Real> State<T> {
             stage: Stage::Stabilize,
             rate_filter: RateFilter::new(),
             coordinate_filter: CoordinateFilter::new(),
-            filtered_t: None,
             shape: Shape::none(),
             wheel: T::zero(),
             residual: Residual::new(),
@@ -403,6 +417,8 @@ impl<T: Real> Controller<T> {
         self.st.counters = old.counters;
         self.st.latched = old.latched;
         self.st.last_t = old.last_t;
+        self.st.last_k = old.last_k;
+        self.st.tau0 = old.tau0;
         self.st.mode = old.mode;
         self.st.initial = old.initial;
         self.st.activations = old.activations;
@@ -480,6 +496,8 @@ impl<T: Real> Controller<T> {
                 self.st.counters = old.counters;
                 self.st.activations = old.activations;
                 self.st.last_t = old.last_t;
+                self.st.last_k = old.last_k;
+                self.st.tau0 = old.tau0;
                 self.st.telemetry = old.telemetry;
                 self.st.wheel = old.wheel;
                 // Not the initial Standby: Reset never restarts the motors by itself.
@@ -492,7 +510,35 @@ impl<T: Real> Controller<T> {
         }
     }
 
-    /// Plausibility of a sensor frame.
+    /// The period and its limits, for the time checks (cadence.rs).
+    fn period(&self) -> Period<T> {
+        let l = &self.cfg.input_limits;
+        Period {
+            dt: self.cfg.dt,
+            tolerance: l.period_tolerance,
+            jump: l.time_jump,
+        }
+    }
+
+    /// The time of step `k`: `k dt` (as the protocol node computes it).
+    fn time_of(&self, k: u64) -> T {
+        c::<T>(k as f64) * self.cfg.dt
+    }
+
+    /// The interval of a step at time `t` (step count `k` for a counted step) since the
+    /// last accepted one: counts when both are counted, else times.
+    fn interval(&self, t: T, k: Option<u64>) -> Interval<T> {
+        let (p, driving) = (self.period(), self.st.mode == Mode::Active);
+        // Driving, the reference is a function of time: a clock that jumps would make it
+        // jump. In Standby or Safe nothing is commanded and the clock may resynchronize
+        // (a pause between frames).
+        match (k, self.st.last_k) {
+            (Some(k), Some(last)) => cadence::counts(&p, Some(last), k, driving),
+            _ => cadence::seconds(&p, self.st.last_t, t, driving),
+        }
+    }
+
+    /// Plausibility of a sensor frame (its values; its time: [`Controller::interval`]).
     fn check(&self, s: &Sensors<T>) -> Faults {
         // The range test is false for NaN and infinities too (the limits are finite), so a
         // valid frame needs one comparison per entry; only a refused one is looked at again
@@ -510,21 +556,11 @@ impl<T: Real> Controller<T> {
                 return Faults::INPUT_NON_FINITE;
             }
         }
-        let mut f = Faults::NONE;
-        if !ok {
-            f |= Faults::INPUT_OUT_OF_RANGE;
+        if ok {
+            Faults::NONE
+        } else {
+            Faults::INPUT_OUT_OF_RANGE
         }
-        if let Some(last) = self.st.last_t {
-            if !(s.t > last) {
-                f |= Faults::TIME_NOT_MONOTONIC;
-            } else if self.st.mode == Mode::Active && !(s.t - last <= l.time_jump * self.cfg.dt) {
-                // Driving, the reference is a function of time: a clock that jumps would
-                // make it jump. In Standby or Safe nothing is commanded and the clock may
-                // resynchronize (a pause between frames).
-                f |= Faults::TIME_JUMP;
-            }
-        }
-        f
     }
 
     /// Finishes a step: counts, latches, and returns.
@@ -542,6 +578,7 @@ impl<T: Real> Controller<T> {
         }
         self.st.counters.record(faults);
         self.st.latched |= faults;
+        self.st.tau0 = torques[0];
         Output {
             torques,
             status: Status {

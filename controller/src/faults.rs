@@ -43,8 +43,13 @@ impl Faults {
     /// The start was refused: the momentum to absorb exceeds the wheel's capacity, or the
     /// transition the torque limits allow does not end before stage 3 (motors stay off).
     pub const START_REFUSED: Faults = Faults(1 << 13);
+    /// The interval since the last taken step was not one control period within
+    /// `input_limits.period_tolerance`: a missed cycle, or a frame early. The step is taken
+    /// with the true interval (capped at `input_limits.time_jump` periods) for the
+    /// discrete states (not refusing; docs/CONTROLLER.md "Time").
+    pub const OFF_PERIOD: Faults = Faults(1 << 14);
     /// Number of defined flags.
-    pub const COUNT: usize = 14;
+    pub const COUNT: usize = 15;
     /// Flags that refuse the step (safe output instead of a control output).
     pub const REFUSING: Faults = Faults(
         Self::INPUT_NON_FINITE.0

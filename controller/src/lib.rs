@@ -15,9 +15,11 @@
 //!   an actuator that does not follow.
 //! - [`nav`]: the state estimated from the flight sensor suite (gyro, star tracker,
 //!   encoders, docking camera).
+//! - [`cadence`]: the step's interval against the control period.
 //! - [`controller`]: all of it behind one [`Controller::step`].
 #![no_std]
 
+pub mod cadence;
 pub mod config;
 pub mod config_keys;
 pub mod contact;

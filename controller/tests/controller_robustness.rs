@@ -210,8 +210,15 @@ fn out_of_range_and_time_faults_are_distinguished() {
         .status
         .faults
         .contains(Faults::INPUT_OUT_OF_RANGE));
+    // Taken; 401 periods after the last taken step (1.6 s, the jump limit lifted): off
+    // period, not refused.
     let ok = c.step(&nominal_sensors(2.001));
-    assert!(ok.status.faults.is_empty(), "{:?}", ok.status.faults);
+    assert_eq!(
+        ok.status.faults,
+        Faults::OFF_PERIOD,
+        "{:?}",
+        ok.status.faults
+    );
     let again = c.step(&nominal_sensors(2.001));
     assert!(again.status.faults.contains(Faults::TIME_NOT_MONOTONIC));
     let mut sing = nominal_sensors(2.002);
@@ -401,9 +408,9 @@ fn time_that_jumps_or_goes_back_is_refused_while_driving() {
             }
         };
         let mut c = Controller::<T>::new(Config::<T>::paper()).unwrap();
-        // Standby: a pause between frames (0 -> 1 s) is accepted.
+        // Standby: a pause between frames (0 -> 1 s) is accepted (flagged off period).
         assert!(c.step(&sensors(0.0)).status.faults.is_empty());
-        assert!(c.step(&sensors(1.0)).status.faults.is_empty());
+        assert_eq!(c.step(&sensors(1.0)).status.faults, Faults::OFF_PERIOD);
         for k in 1500..=1600 {
             c.step(&sensors(f64::from(k) * 1e-3));
         }

@@ -34,7 +34,7 @@ def test_every_frame_of_a_clean_run_decodes(dictionary, clean_capture):
     assert decoded.errors == []
     names = [r.frame.name for r in decoded.frames]
     # One sensor frame and one answer per step, telemetry every step on loopback, the
-    # node's settings and the 154 controller keys in batches of 16, one commit.
+    # node's settings and the 155 controller keys in batches of 16, one commit.
     assert names.count("SensorFrameF64") == STEPS
     assert names.count("ActuatorCommandF64") == STEPS
     assert names.count("Telemetry") == STEPS

@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 154;
+pub const KEY_COUNT: usize = 155;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -417,6 +417,7 @@ key_table! {
     0x0903, "input_limits.rate", Num, (input_limits.rate);
     0x0904, "input_limits.force", Num, (input_limits.force);
     0x0905, "input_limits.time_jump", Num, (input_limits.time_jump);
+    0x0906, "input_limits.period_tolerance", Num, (input_limits.period_tolerance);
     0x0A00, "contact.forgetting", Num, (contact.forgetting);
     0x0A01, "contact.prior_damping", Num, (contact.prior_damping);
     0x0A02, "contact.prior_std[0]", Num, (contact.prior_std[0]);

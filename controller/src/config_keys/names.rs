@@ -239,7 +239,15 @@ covers!(PdConfig, "pd.", [kp, kd]);
 covers!(
     InputLimits,
     "input_limits.",
-    [position, angle, speed, rate, force, time_jump]
+    [
+        position,
+        angle,
+        speed,
+        rate,
+        force,
+        time_jump,
+        period_tolerance
+    ]
 );
 covers!(FilterConfig, "filter.", [angle_bandwidth, rate_bandwidth]);
 covers!(SqueezeConfig, "squeeze.", [enabled, setpoint, band]);

@@ -7,6 +7,7 @@
 use nalgebra::Vector4;
 
 use super::{ContactTelemetry, Controller, Mode, Output, Sensors, Telemetry};
+use crate::cadence::Interval;
 use crate::config::{LawKind, MissionMode};
 use crate::contact::{ContactSample, EstimatorFlags};
 use crate::distribution::distribute;
@@ -14,55 +15,85 @@ use crate::faults::Faults;
 use crate::filter::coefficient;
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::guidance::{momentum_about_com, transition_time, Shape};
-use crate::impedance::Admittance;
+use crate::impedance::{Admittance, Discrete};
 use crate::law::{pd_force, ppc_error_acceleration};
 use crate::mismatch::Residual;
 use crate::mission::{reference, replan, Reference, Stage, STAGE_3_START};
 use crate::model::{ModelError, RobotVector};
 use crate::nav::Measurements;
-use crate::rbf::{self, INPUTS};
+use crate::rbf::{self, Learning, INPUTS};
 use crate::real::{c, Real};
 use crate::squeeze;
 
 use super::workspace::{Commanded, Prepared};
 
 impl<T: Real> Controller<T> {
-    /// One control step on the full state (the paper's input: every coordinate and rate).
+    /// One control step on the full state (the paper's input: every coordinate and rate)
+    /// at the float time `s.t` (s), checked to the type's precision: in `f32` from
+    /// 16,384 s one period is below one ulp of `t` and steps are refused; a loop with a
+    /// step count calls [`Controller::step_at`].
     pub fn step(&mut self, s: &Sensors<T>) -> Output<T> {
-        self.step_inner(s, false)
+        let iv = self.interval(s.t, None);
+        self.step_inner(s, None, &iv, false)
+    }
+
+    /// One control step at step count `k`: its time is `k dt` (`s.t` is not read), and the
+    /// time checks compare counts exactly, at any `k` and in either precision
+    /// (docs/CONTROLLER.md "Time"). In `f64` the same outputs, bit for bit, as
+    /// [`Controller::step`] with `t = k dt`; a counted step after a float one compares
+    /// times.
+    pub fn step_at(&mut self, k: u64, s: &Sensors<T>) -> Output<T> {
+        let s = Sensors {
+            t: self.time_of(k),
+            ..*s
+        };
+        let iv = self.interval(s.t, Some(k));
+        self.step_inner(&s, Some(k), &iv, false)
     }
 
     /// One control step on the flight sensor suite: the navigation estimates the state
     /// (docs/CONTROLLER.md, "Navigation"), the laws act on the estimate, and the
-    /// navigation takes back the step's model and torques for its next propagation.
+    /// navigation takes back the step's model and torques for its next propagation. Time:
+    /// `m.t` as [`Controller::step`].
     pub fn step_flight(&mut self, m: &Measurements<T>) -> Output<T> {
-        if !m.t.is_finite() {
+        self.step_flight_inner(m.t, None, m)
+    }
+
+    /// [`Controller::step_flight`] at step count `k`, as [`Controller::step_at`] (`m.t`
+    /// is not read).
+    pub fn step_flight_at(&mut self, k: u64, m: &Measurements<T>) -> Output<T> {
+        self.step_flight_inner(self.time_of(k), Some(k), m)
+    }
+
+    fn step_flight_inner(&mut self, t: T, k: Option<u64>, m: &Measurements<T>) -> Output<T> {
+        if !t.is_finite() {
             return self.refuse(Faults::INPUT_NON_FINITE);
         }
-        if let Some(last) = self.st.last_t {
-            if !(m.t > last) {
-                return self.refuse(Faults::TIME_NOT_MONOTONIC);
-            }
+        let iv = self.interval(t, k);
+        if iv.faults.contains(Faults::TIME_NOT_MONOTONIC) {
+            return self.refuse(Faults::TIME_NOT_MONOTONIC);
         }
-        let (q, qd) = self.nav.estimate(m);
-        let s = Sensors {
-            t: m.t,
-            q,
-            qd,
-            fe: m.fe,
-        };
-        let out = self.step_inner(&s, true);
+        // Propagated over the step's interval (a jump refused later: the nominal period).
+        let (q, qd) = self.nav.estimate(m, iv.dt);
+        let s = Sensors { t, q, qd, fe: m.fe };
+        let out = self.step_inner(&s, k, &iv, true);
         if out.status.faults.contains(Faults::REFUSING) {
             self.nav.no_feedback();
         }
         out
     }
 
-    fn step_inner(&mut self, s: &Sensors<T>, flight: bool) -> Output<T> {
-        if let Err(f) = self.prepare(s) {
+    fn step_inner(
+        &mut self,
+        s: &Sensors<T>,
+        k: Option<u64>,
+        iv: &Interval<T>,
+        flight: bool,
+    ) -> Output<T> {
+        if let Err(f) = self.prepare(s, k, iv) {
             return self.refuse(f);
         }
-        if let Err(f) = self.act(s.t) {
+        if let Err(f) = self.act(s.t, iv) {
             return self.refuse(f);
         }
         self.record(s, flight)
@@ -71,14 +102,22 @@ impl<T: Real> Controller<T> {
     /// The sensors checked and filtered, the models built, the contact estimated and the
     /// references re-planned for it, the start decided, and the impedance outer loop
     /// advanced (off in stage 1 and while not driving): the errors the laws act on.
+    /// `iv`: the step's interval (its time faults refuse it unless the frame is already
+    /// refused as non-finite; `OFF_PERIOD` goes on with the step).
     #[inline(never)]
-    fn prepare(&mut self, s: &Sensors<T>) -> Result<(), Faults> {
+    fn prepare(&mut self, s: &Sensors<T>, k: Option<u64>, iv: &Interval<T>) -> Result<(), Faults> {
         let input = self.check(s);
+        if input.contains(Faults::INPUT_NON_FINITE) {
+            return Err(input);
+        }
+        let input = input | Faults(iv.faults.0 & Faults::REFUSING.0);
         if !input.is_empty() {
             return Err(input);
         }
         self.st.last_t = Some(s.t);
-        let (q, qd) = self.filtered(s);
+        self.st.last_k = k;
+        let dt = iv.dt;
+        let (q, qd) = self.filtered(s, dt);
         // Borrowed, not copied: the configuration is read-only during a step.
         let cfg = &self.cfg;
         let mission = reference(&cfg.mission, s.t);
@@ -100,11 +139,11 @@ impl<T: Real> Controller<T> {
                 rate: -task.xd[2],
                 force: s.fe,
             },
-            cfg.dt,
+            dt,
         );
         let estimate = estimator.estimate(&cfg.contact);
         let mut plan_k = self.st.plan_stiffness;
-        plan_k.update(&cfg.contact, estimate.stiffness, cfg.dt);
+        plan_k.update(&cfg.contact, estimate.stiffness, dt);
         let replanned = replan(
             &cfg.mission,
             &mission,
@@ -121,7 +160,7 @@ impl<T: Real> Controller<T> {
         let x: [T; 4] = task.x.into();
         let x_d: [T; 4] = task.xd.into();
         let was_active = self.st.mode == Mode::Active;
-        let mut faults = Faults::NONE;
+        let mut faults = iv.faults;
         let mut enabled_now = false;
         if self.st.mode == Mode::Standby
             && ((self.st.initial && cfg.auto_enable) || self.st.enable_requested)
@@ -159,12 +198,13 @@ impl<T: Real> Controller<T> {
         let fd = [z, z, reference.force, z];
         let mut admittance = self.st.admittance;
         if was_active && reference.stage != Stage::Stabilize {
-            admittance.update_with(
-                &cfg.impedance,
-                &self.derived.impedance,
-                &sub(&fe, &fd),
-                cfg.dt,
-            );
+            // Off period, the backward-Euler constants of the true interval (a branch).
+            let discrete = if iv.off_period() {
+                Discrete::new(&cfg.impedance, dt)
+            } else {
+                self.derived.impedance
+            };
+            admittance.update_with(&cfg.impedance, &discrete, &sub(&fe, &fd), dt);
         } else {
             admittance = Admittance::rest();
         }
@@ -205,8 +245,14 @@ impl<T: Real> Controller<T> {
     /// The funnel, the inner-loop law, the distribution over the actuators (bounded, with
     /// the squeeze regulator's preference), the mismatch monitor and the network update.
     #[inline(never)]
-    fn act(&mut self, t: T) -> Result<(), Faults> {
+    fn act(&mut self, t: T, iv: &Interval<T>) -> Result<(), Faults> {
         let cfg = &self.cfg;
+        let dt = iv.dt;
+        if iv.off_period() {
+            // The wheel held the last carrier torque over the whole interval; the last
+            // step booked one period of it.
+            self.st.wheel -= self.st.tau0 * (dt - cfg.dt);
+        }
         let (reduced, task, p) = (&self.ws.reduced, &self.ws.task, &self.ws.prepared);
         let z = T::zero();
         let active = self.st.mode == Mode::Active;
@@ -293,6 +339,7 @@ impl<T: Real> Controller<T> {
             }
             torques = d.torques.into();
             saturation = d.scale;
+            // Booked for the coming period (the next step corrects a longer one).
             self.st.wheel -= torques[0] * cfg.dt;
             if a.mismatch_ratio.is_finite() {
                 // The acceleration this command should give (mismatch.rs), when it was met.
@@ -308,13 +355,13 @@ impl<T: Real> Controller<T> {
                     }
                 };
                 let gain =
-                    (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * cfg.dt).min(T::one());
+                    (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * dt).min(T::one());
                 let beyond = self.st.residual.update(
                     &p.x_d,
                     expect,
                     &task.mass,
                     gain,
-                    cfg.dt,
+                    dt,
                     a.mismatch_ratio,
                     a.mismatch_floor,
                 );
@@ -345,8 +392,13 @@ impl<T: Real> Controller<T> {
             // what the actuators cannot give, not from model error; the network would learn
             // the saturation (and feed it back as more demand).
             if use_rbf && saturation >= T::one() {
+                let learning = if iv.off_period() {
+                    Learning::new(&cfg.rbf, dt)
+                } else {
+                    self.derived.learning
+                };
                 let w = &mut self.st.weights;
-                self.st.w_norm = rbf::update_with(&self.derived.learning, w, &self.ws.phi, &sv);
+                self.st.w_norm = rbf::update_with(&learning, w, &self.ws.phi, &sv);
             }
             self.st.admittance = p.admittance;
         } else {
@@ -432,16 +484,14 @@ impl<T: Real> Controller<T> {
     }
 
     /// The measurements after the configured filters (docs/CONTROLLER.md "Measurement
-    /// noise"); the frame as measured when both are off.
-    fn filtered(&mut self, s: &Sensors<T>) -> ([T; 9], [T; 9]) {
+    /// noise") over the step's interval `dt`; the frame as measured when both are off.
+    fn filtered(&mut self, s: &Sensors<T>, dt: T) -> ([T; 9], [T; 9]) {
         let f = &self.cfg.filter;
-        let dt = self.st.filtered_t.map_or(self.cfg.dt, |t| s.t - t);
-        self.st.filtered_t = Some(s.t);
-        let q = match coefficient(f.angle_bandwidth, self.cfg.dt) {
+        let q = match coefficient(f.angle_bandwidth, dt) {
             Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, &s.qd),
             None => s.q,
         };
-        let qd = match coefficient(f.rate_bandwidth, self.cfg.dt) {
+        let qd = match coefficient(f.rate_bandwidth, dt) {
             Some(a) => self.st.rate_filter.update(a, &s.qd),
             None => s.qd,
         };

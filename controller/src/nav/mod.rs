@@ -456,11 +456,14 @@ impl<T: Real> Navigator<T> {
         &self.counters
     }
 
-    /// The estimated state for the laws from one frame: `(q, q')` with `x0 = y0 = 0` and
-    /// the carrier velocity in the zero-momentum frame.
-    pub fn estimate(&mut self, m: &Measurements<T>) -> ([T; 9], [T; 9]) {
+    /// The estimated state for the laws from one frame, `interval` (s) after the last:
+    /// `(q, q')` with `x0 = y0 = 0` and the carrier velocity in the zero-momentum frame.
+    /// The gyro, attitude and joints propagate over `interval` (the controller passes its
+    /// period, or the true interval of an off-period step); the star tracker's and camera's
+    /// delay rings, the staleness counters and the offset filter count steps.
+    pub fn estimate(&mut self, m: &Measurements<T>, interval: T) -> ([T; 9], [T; 9]) {
         let mut flags = NavFlags::default();
-        let dt = self.dt;
+        let dt = interval;
         let cfg = self.cfg;
         self.steps = self.steps.wrapping_add(1);
 
@@ -503,10 +506,11 @@ impl<T: Real> Navigator<T> {
                 self.attitude.p[2] += b * b;
                 flags |= NavFlags::STAR_REACQUIRED;
             }
+            // The latency is counted in steps of the ring: nominal periods.
             match self.attitude.correct(
                 m.star,
                 cfg.star_latency,
-                dt,
+                self.dt,
                 cfg.star_noise.max(c(1e-9)),
                 if reacquire { c(1e30) } else { cfg.star_gate },
             ) {

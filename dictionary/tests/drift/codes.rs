@@ -2,7 +2,7 @@
 
 use super::*;
 
-const FAULTS: [(Faults, &str); 14] = [
+const FAULTS: [(Faults, &str); 15] = [
     (Faults::INPUT_NON_FINITE, "INPUT_NON_FINITE"),
     (Faults::INPUT_OUT_OF_RANGE, "INPUT_OUT_OF_RANGE"),
     (Faults::TIME_NOT_MONOTONIC, "TIME_NOT_MONOTONIC"),
@@ -17,6 +17,7 @@ const FAULTS: [(Faults, &str); 14] = [
     (Faults::TIME_JUMP, "TIME_JUMP"),
     (Faults::ACTUATOR_MISMATCH, "ACTUATOR_MISMATCH"),
     (Faults::START_REFUSED, "START_REFUSED"),
+    (Faults::OFF_PERIOD, "OFF_PERIOD"),
 ];
 
 #[test]
