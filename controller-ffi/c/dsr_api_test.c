@@ -24,6 +24,11 @@ static union {
     unsigned char bytes[16384];
 } storage;
 
+static union {
+    double d;
+    unsigned char bytes[16384];
+} storage32;
+
 static void valid_sensors(dsr_sensors_f64 *s, double t) {
     /* The paper's capture configuration (controller::mission), at rest:
      * [0.3 m, 0.3 m, 10, 120, -60, -60, 60, 60, 60 deg]. */
@@ -202,6 +207,58 @@ int main(void) {
         for (i = 0; i < 7; i++) {
             CHECK(o.torques[i] <= 2.0 * peak && -o.torques[i] <= 2.0 * peak);
         }
+    }
+
+    /* The counted step (since 1.3): time k * dt, sensors->t not read (NaN here), the time
+     * checks on integers. Driving: a missed cycle (1602 -> 1604) is flagged
+     * DSR_FAULT_OFF_PERIOD, counted and taken (DSR_OK, torques); a count that does not
+     * advance, or advances more than time_jump (20) while Active, is refused. */
+    {
+        uint32_t off;
+        valid_sensors(&s, NAN);
+        CHECK(dsr_fault_counts_f64(c, counts, DSR_FAULT_COUNT) == DSR_OK);
+        off = counts[14];
+        CHECK(dsr_step_at_f64(c, 1602u, &s, &o) == DSR_OK && o.faults == 0u);
+        CHECK(dsr_step_at_f64(c, 1604u, &s, &o) == DSR_OK && o.faults == DSR_FAULT_OFF_PERIOD);
+        CHECK(o.mode == DSR_MODE_ACTIVE && o.torques[3] != 0.0);
+        CHECK(dsr_step_at_f64(c, 1604u, &s, &o) == DSR_STEP_REFUSED &&
+              (o.faults & DSR_FAULT_TIME_NOT_MONOTONIC));
+        CHECK(dsr_step_at_f64(c, 1625u, &s, &o) == DSR_STEP_REFUSED &&
+              (o.faults & DSR_FAULT_TIME_JUMP) && o.torques[3] == 0.0);
+        CHECK(dsr_step_at_f64(c, 1605u, &s, &o) == DSR_OK && o.faults == 0u);
+        CHECK(dsr_step_at_f64(NULL, 1606u, &s, &o) == DSR_E_NULL);
+        CHECK(dsr_fault_counts_f64(c, counts, DSR_FAULT_COUNT) == DSR_OK && counts[14] == off + 1u);
+    }
+
+    /* No precision cliff in float: from k = 16,384,000 (t = 16,384 s, where one period is
+     * below the resolution of a float time) 3,000 counted steps, none refused or off
+     * period; the same through dsr_step_f32 with t = k * dt refuses about half. */
+    {
+        dsr_controller_f32 *f = NULL;
+        dsr_sensors_f32 s32;
+        dsr_output_f32 o32;
+        const uint64_t k0 = 16384000u;
+        uint64_t k;
+        int i, taken = 1, refused = 0;
+        CHECK(dsr_config_init(&cfg) == DSR_OK);
+        CHECK(dsr_storage_size_f32() <= sizeof storage32.bytes);
+        CHECK(dsr_init_f32(storage32.bytes, sizeof storage32.bytes, &cfg, &err, &f) == DSR_OK);
+        valid_sensors(&s, 0.0);
+        memset(&s32, 0, sizeof s32);
+        for (i = 0; i < 9; i++) s32.q[i] = (float)s.q[i];
+        for (k = k0; k < k0 + 3000u; k++) {
+            taken &= dsr_step_at_f32(f, k, &s32, &o32) == DSR_OK && o32.mode != DSR_MODE_SAFE &&
+                     !(o32.faults & DSR_FAULT_OFF_PERIOD);
+        }
+        CHECK(taken && o32.mode == DSR_MODE_ACTIVE);
+        CHECK(dsr_init_f32(storage32.bytes, sizeof storage32.bytes, &cfg, &err, &f) == DSR_OK);
+        for (k = k0; k < k0 + 3000u; k++) {
+            s32.t = (float)k * 0.001f;
+            refused += dsr_step_f32(f, &s32, &o32) == DSR_STEP_REFUSED;
+        }
+        CHECK(refused > 1000 && o32.mode != DSR_MODE_SAFE);
+        printf("dsr_api_test: f32 at 16,384 s, 3000 steps: counted 0 refused, float time %d refused\n",
+               refused);
     }
 
     printf("dsr_api_test: %d checks, %d failed\n", checks, failures);

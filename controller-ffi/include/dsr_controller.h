@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 2u
+#define DSR_VERSION_MINOR 3u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 66048u
+#define DSR_VERSION 66304u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
@@ -126,8 +126,13 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 // transition within the torque limits before stage 3); the motors stay off (since 1.1).
 #define DSR_FAULT_START_REFUSED (1u << 13)
 
+// Fault bit: the interval since the last taken step was not one control period within
+// `input_limits.period_tolerance` (a missed cycle, or a frame early); the step is taken
+// with the true interval (not refused; since 1.3).
+#define DSR_FAULT_OFF_PERIOD (1u << 14)
+
 // Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-#define DSR_FAULT_COUNT 14u
+#define DSR_FAULT_COUNT 15u
 
 // Size of version 1.0 of [`dsr_telemetry_f64`]: the smallest `struct_size` accepted.
 #define DSR_TELEMETRY_F64_V1_SIZE 328u
@@ -546,6 +551,21 @@ dsr_status dsr_step_f64(struct dsr_controller_f64 *c,
                         const struct dsr_sensors_f64 *sensors,
                         struct dsr_output_f64 *out);
 
+// One control step at step count `k` (since 1.3): as `dsr_step_f64`, but the step's time
+// is `k * dt` and `sensors->t` is not read. The time checks compare counts exactly (no
+// precision limit at any `k`, in either precision): `k` not above the last counted step's
+// is refused (`DSR_FAULT_TIME_NOT_MONOTONIC`); while Active more than
+// `input_limits.time_jump` counts after it too (`DSR_FAULT_TIME_JUMP`); any advance but
+// one count is flagged `DSR_FAULT_OFF_PERIOD` and taken with its true interval. In
+// double precision the outputs equal, bit for bit, `dsr_step_f64`'s at `t = k * dt`.
+//
+// # Safety
+// As `dsr_step_f64`.
+dsr_status dsr_step_at_f64(struct dsr_controller_f64 *c,
+                           uint64_t k,
+                           const struct dsr_sensors_f64 *sensors,
+                           struct dsr_output_f64 *out);
+
 // The telemetry of the last step (zeros before the first). `out->struct_size` must be
 // set, at least `DSR_TELEMETRY_F64_V1_SIZE`.
 //
@@ -598,6 +618,16 @@ dsr_status dsr_init_f32(void *storage,
 dsr_status dsr_step_f32(struct dsr_controller_f32 *c,
                         const struct dsr_sensors_f32 *sensors,
                         struct dsr_output_f32 *out);
+
+// As `dsr_step_at_f64`, single precision (since 1.3): the time checks stay exact where a
+// `float` time cannot (from 16,384 s one period is below its resolution).
+//
+// # Safety
+// As `dsr_step_f64`.
+dsr_status dsr_step_at_f32(struct dsr_controller_f32 *c,
+                           uint64_t k,
+                           const struct dsr_sensors_f32 *sensors,
+                           struct dsr_output_f32 *out);
 
 // As `dsr_get_telemetry_f64`, single precision (`DSR_TELEMETRY_F32_V1_SIZE`).
 //
@@ -806,6 +836,7 @@ const struct dsr_build_identity *dsr_build_info(void);
 #define DSR_KEY_INPUT_LIMITS_RATE 0x0903u  // input_limits.rate
 #define DSR_KEY_INPUT_LIMITS_FORCE 0x0904u  // input_limits.force
 #define DSR_KEY_INPUT_LIMITS_TIME_JUMP 0x0905u  // input_limits.time_jump
+#define DSR_KEY_INPUT_LIMITS_PERIOD_TOLERANCE 0x0906u  // input_limits.period_tolerance
 #define DSR_KEY_CONTACT_FORGETTING 0x0A00u  // contact.forgetting
 #define DSR_KEY_CONTACT_PRIOR_DAMPING 0x0A01u  // contact.prior_damping
 #define DSR_KEY_CONTACT_PRIOR_STD_0 0x0A02u  // contact.prior_std[0]

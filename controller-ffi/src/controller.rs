@@ -201,9 +201,11 @@ pub(crate) unsafe fn init<T: Abi>(
 }
 
 /// # Safety
-/// See [`dsr_step_f64`].
+/// See [`dsr_step_f64`]; `k`: the step count of [`dsr_step_at_f64`], `None` for the float
+/// time.
 pub(crate) unsafe fn step<T: Abi>(
     c: *mut T::CController,
+    k: Option<u64>,
     sensors: *const T::CSensors,
     out: *mut T::COutput,
 ) -> dsr_status {
@@ -214,7 +216,10 @@ pub(crate) unsafe fn step<T: Abi>(
         let h = unsafe { handle::<T>(c) }?;
         // SAFETY: non-null and aligned (checked), readable per the contract.
         let s = T::sensors(unsafe { &*sensors });
-        let o = h.controller.step(&s);
+        let o = match k {
+            Some(k) => h.controller.step_at(k, &s),
+            None => h.controller.step(&s),
+        };
         // SAFETY: non-null and aligned (checked), writable per the contract.
         unsafe { core::ptr::write(out, T::output(&o)) };
         let f = o.status.faults;
@@ -383,7 +388,28 @@ pub unsafe extern "C" fn dsr_step_f64(
     out: *mut dsr_output_f64,
 ) -> dsr_status {
     // SAFETY: forwarded contract.
-    unsafe { step::<f64>(c, sensors, out) }
+    unsafe { step::<f64>(c, None, sensors, out) }
+}
+
+/// One control step at step count `k` (since 1.3): as `dsr_step_f64`, but the step's time
+/// is `k * dt` and `sensors->t` is not read. The time checks compare counts exactly (no
+/// precision limit at any `k`, in either precision): `k` not above the last counted step's
+/// is refused (`DSR_FAULT_TIME_NOT_MONOTONIC`); while Active more than
+/// `input_limits.time_jump` counts after it too (`DSR_FAULT_TIME_JUMP`); any advance but
+/// one count is flagged `DSR_FAULT_OFF_PERIOD` and taken with its true interval. In
+/// double precision the outputs equal, bit for bit, `dsr_step_f64`'s at `t = k * dt`.
+///
+/// # Safety
+/// As `dsr_step_f64`.
+#[no_mangle]
+pub unsafe extern "C" fn dsr_step_at_f64(
+    c: *mut dsr_controller_f64,
+    k: u64,
+    sensors: *const dsr_sensors_f64,
+    out: *mut dsr_output_f64,
+) -> dsr_status {
+    // SAFETY: forwarded contract.
+    unsafe { step::<f64>(c, Some(k), sensors, out) }
 }
 
 /// The telemetry of the last step (zeros before the first). `out->struct_size` must be
@@ -482,7 +508,23 @@ pub unsafe extern "C" fn dsr_step_f32(
     out: *mut dsr_output_f32,
 ) -> dsr_status {
     // SAFETY: forwarded contract.
-    unsafe { step::<f32>(c, sensors, out) }
+    unsafe { step::<f32>(c, None, sensors, out) }
+}
+
+/// As `dsr_step_at_f64`, single precision (since 1.3): the time checks stay exact where a
+/// `float` time cannot (from 16,384 s one period is below its resolution).
+///
+/// # Safety
+/// As `dsr_step_f64`.
+#[no_mangle]
+pub unsafe extern "C" fn dsr_step_at_f32(
+    c: *mut dsr_controller_f32,
+    k: u64,
+    sensors: *const dsr_sensors_f32,
+    out: *mut dsr_output_f32,
+) -> dsr_status {
+    // SAFETY: forwarded contract.
+    unsafe { step::<f32>(c, Some(k), sensors, out) }
 }
 
 /// As `dsr_get_telemetry_f64`, single precision (`DSR_TELEMETRY_F32_V1_SIZE`).

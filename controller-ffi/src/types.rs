@@ -66,8 +66,12 @@ pub const DSR_FAULT_ACTUATOR_MISMATCH: u32 = 1u32 << 12;
 /// Fault bit: the start was refused (momentum beyond the wheel's capacity, or no
 /// transition within the torque limits before stage 3); the motors stay off (since 1.1).
 pub const DSR_FAULT_START_REFUSED: u32 = 1u32 << 13;
+/// Fault bit: the interval since the last taken step was not one control period within
+/// `input_limits.period_tolerance` (a missed cycle, or a frame early); the step is taken
+/// with the true interval (not refused; since 1.3).
+pub const DSR_FAULT_OFF_PERIOD: u32 = 1u32 << 14;
 /// Number of fault bits (and of `dsr_fault_counts_*` counters), bit `i` = counter `i`.
-pub const DSR_FAULT_COUNT: u32 = 14u32;
+pub const DSR_FAULT_COUNT: u32 = 15u32;
 
 const _: () = {
     assert!(DSR_FAULT_INPUT_NON_FINITE == Faults::INPUT_NON_FINITE.0);
@@ -84,6 +88,7 @@ const _: () = {
     assert!(DSR_FAULT_TIME_JUMP == Faults::TIME_JUMP.0);
     assert!(DSR_FAULT_ACTUATOR_MISMATCH == Faults::ACTUATOR_MISMATCH.0);
     assert!(DSR_FAULT_START_REFUSED == Faults::START_REFUSED.0);
+    assert!(DSR_FAULT_OFF_PERIOD == Faults::OFF_PERIOD.0);
     assert!(DSR_FAULT_COUNT as usize == Faults::COUNT);
     assert!(DSR_STAGE_STABILIZE == Stage::Stabilize as u32);
     assert!(DSR_STAGE_CLOSE == Stage::Close as u32);

@@ -72,13 +72,15 @@ impl<T: Real> Node<T> {
             return;
         }
         let c = |v: f64| -> T { nalgebra::convert(v) };
+        // The frame's `k` is the step count: the controller's time is `k dt` and its time
+        // checks compare counts (`Controller::step_at`; `t` is not read).
         let sensors = Sensors {
-            t: c(f64::from(s.k)) * self.controller.config().dt,
+            t: T::zero(),
             q: s.q.map(c),
             qd: s.qd.map(c),
             fe: c(s.fe),
         };
-        let output = self.controller.step(&sensors);
+        let output = self.controller.step_at(u64::from(s.k), &sensors);
         self.last_k = Some(s.k);
         self.last_frame_at = Some(now);
         inc(&mut self.counters.steps);

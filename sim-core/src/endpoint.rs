@@ -48,16 +48,17 @@ pub trait Endpoint {
 pub struct InProcess(pub controller::Controller<f64>);
 
 impl Endpoint for InProcess {
-    fn exchange(&mut self, _k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError> {
-        let output = self.0.step(sensors);
+    fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError> {
+        // Step count `k` as a node calls it (its time `k dt`: `sensors.t` exactly).
+        let output = self.0.step_at(k, sensors);
         Ok(Reply {
             output,
             telemetry: *self.0.telemetry(),
         })
     }
 
-    fn exchange_flight(&mut self, _k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
-        let output = self.0.step_flight(m);
+    fn exchange_flight(&mut self, k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        let output = self.0.step_flight_at(k, m);
         Ok(Reply {
             output,
             telemetry: *self.0.telemetry(),

@@ -86,6 +86,7 @@ typedef dsr_output_f32 output_t;
 #define STORAGE_ALIGN dsr_storage_align_f32
 #define INIT dsr_init_f32
 #define STEP dsr_step_f32
+#define STEP_AT dsr_step_at_f32
 #define SENSORS mission_sensors_f32
 #define CHECKSUM checksum_step_f32
 #define TELEMETRY dsr_telemetry_f32
@@ -102,6 +103,7 @@ typedef dsr_output_f64 output_t;
 #define STORAGE_ALIGN dsr_storage_align_f64
 #define INIT dsr_init_f64
 #define STEP dsr_step_f64
+#define STEP_AT dsr_step_at_f64
 #define SENSORS mission_sensors_f64
 #define CHECKSUM checksum_step_f64
 #define TELEMETRY dsr_telemetry_f64
@@ -128,6 +130,13 @@ static int exercise_api(ctl_t *c, dsr_config *cfg) {
     static const uint8_t junk[4] = {0x00, 0x05, 0x11, 0x00};
 
     tel.struct_size = sizeof tel;
+    {
+        /* The counted step, past the recorded windows (25 s): taken or refused, not failed. */
+        sensors_t s;
+        output_t o;
+        SENSORS(mission_table, MISSION_WINDOWS, 0, &s);
+        bad += STEP_AT(c, 30000u, &s, &o) < 0;
+    }
     bad += GET_TELEMETRY(c, &tel) != DSR_OK;
     bad += FAULT_COUNTS(c, counts, DSR_FAULT_COUNT) != DSR_OK;
     bad += COMMAND(c, DSR_COMMAND_DISABLE) != DSR_OK;
