@@ -324,6 +324,36 @@ fn sensor_frames_are_answered_in_their_precision_like_the_controller_itself() {
     );
 }
 
+/// The frame's `k` is the controller's step count (`Controller::step_at`): a `k` the host
+/// skipped is a missed cycle, flagged `OFF_PERIOD` and taken (the same answer as the
+/// controller stepped at that count); more than `input_limits.time_jump` (20) counts while
+/// driving is refused with zero torques (and so is every later frame, until Safe: a host
+/// that lost that many steps while driving starts over).
+#[test]
+fn a_skipped_step_is_a_missed_cycle_and_a_long_one_is_refused_while_driving() {
+    let mut h = Host::new(quiet());
+    h.session();
+    let mut c = Controller::new(Config::<f64>::paper()).unwrap();
+    for k in (0..=1600u32).chain([1602, 1622, 1643]) {
+        let want = c.step_at(u64::from(k), &sensors(k));
+        let answer = h.sensors(k);
+        let [Message::ActuatorCommandF64(a)] = answer.as_slice() else {
+            panic!("k = {k}: {answer:?}");
+        };
+        assert_eq!(a.tau.map(f64::to_bits), want.torques.map(f64::to_bits));
+        assert_eq!(a.faults, want.status.faults.0, "k = {k}");
+        let off = Faults(a.faults).contains(Faults::OFF_PERIOD);
+        let jump = Faults(a.faults).contains(Faults::TIME_JUMP);
+        match k {
+            1602 | 1622 => assert!(off && !jump, "k = {k}: {:#x}", a.faults),
+            1643 => assert!(jump && a.tau.iter().all(|t| *t == 0.0), "k = {k}"),
+            _ => assert!(!off && !jump, "k = {k}: {:#x}", a.faults),
+        }
+    }
+    assert_eq!(h.node.controller().counters().get(Faults::OFF_PERIOD), 2);
+    assert_eq!(h.node.controller().mode(), Mode::Active);
+}
+
 #[test]
 fn a_repeated_step_gets_the_same_answer_without_stepping_and_an_old_one_is_ignored() {
     let mut h = Host::new(quiet());
