@@ -240,3 +240,63 @@ fn the_counted_step_has_no_precision_cliff_in_f32() {
         "f32 float time at 16,384 s: {refused_float} of 3000 steps refused, {off_float} off period"
     );
 }
+
+/// The flight input: `step_flight_at(k)` is `step_flight` at `t = k dt` bit for bit, and a
+/// missed cycle propagates the navigation over its true interval (the attitude advances
+/// by the gyro's rate times two periods).
+#[test]
+fn the_counted_flight_step_is_the_float_one_and_propagates_the_true_interval() {
+    use controller::{Fresh, Measurements};
+    let s = frame::<f64>(0.0);
+    let rate = 0.01;
+    let m = |k: u64| Measurements {
+        t: k as f64 * 1e-3,
+        gyro: rate,
+        star: s.q[2] + rate * k as f64 * 1e-3,
+        encoders: core::array::from_fn(|j| s.q[3 + j]),
+        camera: [0.0; 3],
+        fe: 0.0,
+        // The star tracker only at the start (it aligns the attitude), then the gyro alone.
+        fresh: if k < 100 {
+            Fresh(Fresh::ALL.0 & !Fresh::CAMERA.0)
+        } else {
+            Fresh(Fresh::ALL.0 & !Fresh::CAMERA.0 & !Fresh::STAR.0)
+        },
+    };
+    let mut counted = Controller::new(Config::<f64>::paper()).unwrap();
+    let mut float = counted.clone();
+    for k in 0..1700u64 {
+        let a = counted.step_flight_at(
+            k,
+            &Measurements {
+                t: f64::NAN,
+                ..m(k)
+            },
+        );
+        let b = float.step_flight(&m(k));
+        assert_eq!(
+            a.torques.map(f64::to_bits),
+            b.torques.map(f64::to_bits),
+            "k = {k}"
+        );
+        assert_eq!(a.status, b.status, "k = {k}");
+        assert_eq!(counted.navigation(), float.navigation(), "k = {k}");
+    }
+    assert_eq!(counted.mode(), Mode::Active);
+    let before = counted.navigation().attitude;
+    let o = counted.step_flight_at(1701, &m(1701));
+    assert!(
+        o.status.faults.contains(Faults::OFF_PERIOD),
+        "{:?}",
+        o.status
+    );
+    assert!(!refused(&o));
+    let after = counted.navigation().attitude;
+    // Propagated with the held rate over 2 ms (no star sample: no correction).
+    assert!(
+        (after[0] - before[0] - after[1] * 2e-3).abs() < 1e-12,
+        "{before:?} -> {after:?}"
+    );
+    let o = counted.step_flight_at(1701, &m(1701));
+    assert!(o.status.faults.contains(Faults::TIME_NOT_MONOTONIC));
+}
