@@ -74,6 +74,7 @@ pub const FAULT_EVENT_NAMES: [&str; Faults::COUNT] = [
     "FAULT_TIME_JUMP",
     "FAULT_ACTUATOR_MISMATCH",
     "FAULT_START_REFUSED",
+    "FAULT_OFF_PERIOD",
 ];
 
 /// `CONFIG_REFUSED`'s argument: not while Active.
@@ -115,6 +116,7 @@ pub const FAULT_SEVERITY: [Severity; Faults::COUNT] = {
         Error,    // TIME_JUMP
         Warning,  // ACTUATOR_MISMATCH
         Error,    // START_REFUSED
+        Warning,  // OFF_PERIOD
     ]
 };
 

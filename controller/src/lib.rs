@@ -16,9 +16,11 @@
 //! - [`nav`]: the state estimated from the flight sensor suite (gyro, star tracker,
 //!   encoders, docking camera).
 //! - [`events`]: what changed, in a bounded queue with the dictionary's IDs.
+//! - [`cadence`]: the step's interval against the control period.
 //! - [`controller`]: all of it behind one [`Controller::step`], and its housekeeping record.
 #![no_std]
 
+pub mod cadence;
 pub mod config;
 pub mod config_keys;
 pub mod contact;
