@@ -192,7 +192,9 @@ impl<T: Real> EventQueue<T> {
         if self.len == 0 {
             return None;
         }
-        let e = self.ring[usize::from(self.head)];
+        // `head` is always below the capacity; the modulo says so to the optimiser (no
+        // bounds check, no panic path: the firmware's link-time proof).
+        let e = self.ring[usize::from(self.head) % EVENT_CAPACITY];
         self.head = ((usize::from(self.head) + 1) % EVENT_CAPACITY) as u8;
         self.len -= 1;
         Some(e)
