@@ -224,7 +224,8 @@ typedef struct dsr_config_error {
 
 // One sensor frame, double precision.
 typedef struct dsr_sensors_f64 {
-  // Time since capture (s). Must increase from step to step.
+  // Time since capture (s). Must increase from step to step. Not read by
+  // `dsr_step_at_f64` (its time is `k * dt`).
   double t;
   // Generalised coordinates `q`, index: 0 `x0` (m), 1 `y0` (m), 2 `th0` carrier attitude
   // (rad), 3-5 `th1..th3` left arm joints (rad), 6-8 `th4..th6` right arm joints (rad).
@@ -297,7 +298,8 @@ typedef struct dsr_telemetry_f64 {
 
 // One sensor frame, single precision (same fields and units as [`dsr_sensors_f64`]).
 typedef struct dsr_sensors_f32 {
-  // Time since capture (s).
+  // Time since capture (s). Not read by `dsr_step_at_f32` (its time is `k * dt`): in
+  // `float` one period is below the resolution of `t` from 16,384 s.
   float t;
   // `q`: 0 `x0`, 1 `y0` (m), 2 `th0`, 3-5 `th1..th3` (left), 6-8 `th4..th6` (right) (rad).
   float q[9];

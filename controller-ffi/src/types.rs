@@ -105,7 +105,8 @@ const _: () = {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct dsr_sensors_f64 {
-    /// Time since capture (s). Must increase from step to step.
+    /// Time since capture (s). Must increase from step to step. Not read by
+    /// `dsr_step_at_f64` (its time is `k * dt`).
     pub t: f64,
     /// Generalised coordinates `q`, index: 0 `x0` (m), 1 `y0` (m), 2 `th0` carrier attitude
     /// (rad), 3-5 `th1..th3` left arm joints (rad), 6-8 `th4..th6` right arm joints (rad).
@@ -121,7 +122,8 @@ pub struct dsr_sensors_f64 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct dsr_sensors_f32 {
-    /// Time since capture (s).
+    /// Time since capture (s). Not read by `dsr_step_at_f32` (its time is `k * dt`): in
+    /// `float` one period is below the resolution of `t` from 16,384 s.
     pub t: f32,
     /// `q`: 0 `x0`, 1 `y0` (m), 2 `th0`, 3-5 `th1..th3` (left), 6-8 `th4..th6` (right) (rad).
     pub q: [f32; 9],

@@ -49,7 +49,7 @@ use workspace::Workspace;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Sensors<T> {
-    /// Time since capture (s).
+    /// Time since capture (s); not read by the counted step (`Controller::step_at`).
     pub t: T,
     /// `q = [x0, y0, th0, th1..th6]` (m, rad).
     pub q: [T; 9],
