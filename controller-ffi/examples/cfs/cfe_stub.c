@@ -38,6 +38,7 @@ static const struct {
 static struct {
     const unsigned char *table;
     size_t steps, cycle, next_script, phase; /* phase: 0 commands, 1 HK, 2 sensors */
+    unsigned long ctl_events; /* the controller's events the app forwarded */
     int exiting, subscribed;
     uint32_t exit_status;
     CFE_SB_Buffer_t buf;
@@ -127,7 +128,13 @@ CFE_Status_t CFE_SB_TransmitMsg(const CFE_MSG_Header_t *msg, int increment_seque
 
 CFE_Status_t CFE_EVS_SendEvent(uint16_t event_id, uint16_t event_type, const char *fmt, ...) {
     va_list ap;
-    printf("EVS %s %u: ", event_type == CFE_EVS_EventType_ERROR ? "ERROR" : "INFO", (unsigned)event_id);
+    if (event_id >= DSR_APP_CTL_EID_BASE)
+        w.ctl_events++;
+    printf("EVS %s %u: ",
+           event_type == CFE_EVS_EventType_CRITICAL ? "CRITICAL"
+           : event_type == CFE_EVS_EventType_ERROR  ? "ERROR"
+                                                    : "INFO",
+           (unsigned)event_id);
     va_start(ap, fmt);
     vprintf(fmt, ap);
     va_end(ap);
@@ -191,12 +198,15 @@ int main(int argc, char **argv) {
     ok = w.exiting && w.exit_status == CFE_ES_RunStatus_APP_EXIT && w.torque_count == w.steps &&
          wrong_mode == 0 && not_zero == 0 && refused == 0 && w.hk_count == w.steps / 100 &&
          w.last_hk.cmd_count == 5 && w.last_hk.cmd_error_count == 1 &&
-         w.last_hk.steps == (w.steps / 100) * 100 && w.last_hk.mode == DSR_MODE_ACTIVE;
+         w.last_hk.steps == (w.steps / 100) * 100 && w.last_hk.mode == DSR_MODE_ACTIVE &&
+         w.last_hk.ctl_steps == w.last_hk.steps && w.last_hk.events_dropped == 0 &&
+         w.ctl_events > 0 && w.ctl_events <= w.last_hk.events_raised;
     printf("cfs_dsr_app: %lu cycles, %lu torque packets (%lu active, %lu refused), %lu HK "
-           "(commands %u, errors %u), modes %s, non-active zero torques %s: %s\n",
+           "(commands %u, errors %u), %lu controller events, modes %s, non-active zero "
+           "torques %s: %s\n",
            (unsigned long)w.steps, (unsigned long)w.torque_count, (unsigned long)active,
            (unsigned long)refused, (unsigned long)w.hk_count, (unsigned)w.last_hk.cmd_count,
-           (unsigned)w.last_hk.cmd_error_count, wrong_mode ? "WRONG" : "as documented",
+           (unsigned)w.last_hk.cmd_error_count, w.ctl_events, wrong_mode ? "WRONG" : "as documented",
            not_zero ? "NO" : "yes", ok ? "OK" : "FAIL");
     free(table);
     free(w.torques);

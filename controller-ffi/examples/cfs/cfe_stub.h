@@ -24,6 +24,7 @@ typedef uint32_t CFE_SB_PipeId_t;
 #define CFE_ES_RunStatus_APP_ERROR 3u
 #define CFE_EVS_EventType_INFORMATION 2u
 #define CFE_EVS_EventType_ERROR 3u
+#define CFE_EVS_EventType_CRITICAL 4u
 
 /* The message header every packet starts with (cFE: CCSDS primary + secondary). */
 typedef struct {

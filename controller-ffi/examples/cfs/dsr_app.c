@@ -40,6 +40,18 @@ static struct {
 
 static void send_hk(void) {
     dsr_telemetry_f64 tel;
+    dsr_housekeeping_f64 hk;
+    memset(&hk, 0, sizeof hk);
+    hk.struct_size = (uint32_t)sizeof hk;
+    if (dsr_get_housekeeping_f64(g.ctl, &hk) == DSR_OK) {
+        g.hk.stage = hk.stage;
+        g.hk.latched = hk.latched;
+        g.hk.events_raised = hk.events_raised;
+        g.hk.events_dropped = hk.events_dropped;
+        g.hk.ctl_steps = hk.steps;
+        g.hk.ctl_refused = hk.refused;
+        g.hk.t = hk.t;
+    }
     memset(&tel, 0, sizeof tel);
     tel.struct_size = (uint32_t)sizeof tel;
     if (dsr_get_telemetry_f64(g.ctl, &tel) == DSR_OK) {
@@ -77,6 +89,20 @@ static void process_command(const CFE_SB_Buffer_t *buf) {
                             (unsigned)buf->hdr.function_code, (unsigned)buf->hdr.length);
 }
 
+/* The controller's events since the last step, as this app's events (cFE EVS types). */
+static void forward_events(void) {
+    dsr_event_f64 ev;
+    while (dsr_pop_event_f64(g.ctl, &ev) == DSR_OK) {
+        uint16_t type = ev.severity == DSR_SEVERITY_INFO       ? CFE_EVS_EventType_INFORMATION
+                        : ev.severity == DSR_SEVERITY_CRITICAL ? CFE_EVS_EventType_CRITICAL
+                                                               : CFE_EVS_EventType_ERROR;
+        (void)CFE_EVS_SendEvent((uint16_t)(DSR_APP_CTL_EID_BASE + ev.id), type,
+                                "controller event %#06x arg %#x at step %lu (t = %.3f s)",
+                                (unsigned)ev.id, (unsigned)ev.arg, (unsigned long)ev.step,
+                                ev.t);
+    }
+}
+
 static void process_sensors(const CFE_SB_Buffer_t *buf) {
     const DSR_APP_SensorPkt_t *pkt = (const DSR_APP_SensorPkt_t *)(const void *)buf;
     DSR_APP_TorquePkt_t tp;
@@ -101,6 +127,7 @@ static void process_sensors(const CFE_SB_Buffer_t *buf) {
                                     (int)st, (unsigned)tp.out.faults);
     }
     g.hk.mode = tp.out.mode;
+    forward_events();
     tp.status = st;
     tp.hdr.msg_id = DSR_APP_TORQUE_MID;
     tp.hdr.length = (uint16_t)sizeof tp;

@@ -40,7 +40,14 @@ typedef struct {
     uint32_t steps, refused_steps;
     uint32_t mode; /* DSR_MODE_* of the last step */
     uint32_t fault_counts[DSR_FAULT_COUNT];
+    /* From dsr_get_housekeeping_f64: the controller's own record. */
+    uint32_t stage, latched, events_raised, events_dropped;
+    uint64_t ctl_steps, ctl_refused;
+    double t;
     double mu, fe, fd;
 } DSR_APP_HkTlm_t;
+
+/* The controller's events go out as this app's events DSR_APP_CTL_EID_BASE + DSR_EVENT_*. */
+#define DSR_APP_CTL_EID_BASE 0x1000u
 
 #endif

@@ -52,6 +52,14 @@ void DsrController::schedIn_handler(NATIVE_INT_TYPE portNum, U32 context) {
         log_WARNING_HI_SensorsRefused(st, st > 0 ? o.faults : 0u);
     }
     torquesOut_out(0, out);
+    // The controller's events of this step: info as activity, the rest as warnings.
+    dsr_event_f64 ev;
+    while (dsr_pop_event_f64(m_ctl, &ev) == DSR_OK) {
+        if (ev.severity == DSR_SEVERITY_INFO)
+            log_ACTIVITY_HI_ControllerEvent(ev.id, ev.arg);
+        else
+            log_WARNING_HI_ControllerAlarm(ev.id, ev.severity, ev.arg);
+    }
     if (m_telemetry_every != 0 && ++m_cycles % m_telemetry_every == 0) {
         dsr_telemetry_f64 tel;
         std::memset(&tel, 0, sizeof tel);

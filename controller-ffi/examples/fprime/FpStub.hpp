@@ -60,6 +60,9 @@ class DsrControllerComponentBase : public Svc::SchedPort {
     virtual void log_WARNING_HI_SensorsRefused(I32 status, U32 faults) = 0;
     virtual void log_WARNING_LO_ReconfigureBusy() = 0;
     virtual void log_FATAL_InitFailed(I32 status) = 0;
+    // The controller's own events (dsr_pop_event_f64), by severity class.
+    virtual void log_ACTIVITY_HI_ControllerEvent(U32 id, U32 arg) = 0;
+    virtual void log_WARNING_HI_ControllerAlarm(U32 id, U32 severity, U32 arg) = 0;
 };
 
 #endif

@@ -52,7 +52,7 @@ U32 expected_mode(U32 cycle) {
 class Topology : public DsrController {
   public:
     Topology(const unsigned char *table) : table_(table), cycle_(0), responses_wrong_(0),
-        tlm_(0), events_(0), fatal_(false) {}
+        tlm_(0), events_(0), ctl_events_(0), fatal_(false) {}
     void run(U32 cycles) {
         size_t next = 0;
         for (cycle_ = 0; cycle_ < cycles; cycle_++) {
@@ -68,6 +68,7 @@ class Topology : public DsrController {
     U32 responses_wrong() const { return responses_wrong_; }
     U32 tlm() const { return tlm_; }
     U32 events() const { return events_; }
+    U32 ctl_events() const { return ctl_events_; }
     bool fatal() const { return fatal_; }
 
   private:
@@ -100,13 +101,24 @@ class Topology : public DsrController {
         events_++;
         std::printf("EVENT WARNING_LO ReconfigureBusy (cycle %u)\n", static_cast<unsigned>(cycle_));
     }
+    void log_ACTIVITY_HI_ControllerEvent(U32 id, U32 arg) {
+        ctl_events_++;
+        std::printf("EVENT ACTIVITY_HI ControllerEvent %#06x arg %#x\n", static_cast<unsigned>(id),
+                    static_cast<unsigned>(arg));
+    }
+    void log_WARNING_HI_ControllerAlarm(U32 id, U32 severity, U32 arg) {
+        ctl_events_++;
+        std::printf("EVENT WARNING_HI ControllerAlarm %#06x severity %u arg %#x\n",
+                    static_cast<unsigned>(id), static_cast<unsigned>(severity),
+                    static_cast<unsigned>(arg));
+    }
     void log_FATAL_InitFailed(I32 st) {
         fatal_ = true;
         std::printf("EVENT FATAL InitFailed status %d\n", st);
     }
 
     const unsigned char *table_;
-    U32 cycle_, responses_wrong_, tlm_, events_;
+    U32 cycle_, responses_wrong_, tlm_, events_, ctl_events_;
     bool fatal_;
     Fw::CmdResponse::T expect_;
 };
@@ -149,12 +161,14 @@ int main(int argc, char **argv) {
     }
     const bool ok = !topology.fatal() && topology.outputs.size() == cycles && wrong_mode == 0 &&
                     not_zero == 0 && refused == 0 && topology.responses_wrong() == 0 &&
-                    topology.tlm() == cycles / 10 && topology.events() == 1;
+                    topology.tlm() == cycles / 10 && topology.events() == 1 &&
+                    topology.ctl_events() > 0;
     std::printf("fprime_dsr_component: %u cycles, %u active, %u refused, %u telemetry writes, "
-                "%u events, command responses %s, modes %s: %s\n",
+                "%u events, %u controller events, command responses %s, modes %s: %s\n",
                 static_cast<unsigned>(cycles), static_cast<unsigned>(active),
                 static_cast<unsigned>(refused), static_cast<unsigned>(topology.tlm()),
                 static_cast<unsigned>(topology.events()),
+                static_cast<unsigned>(topology.ctl_events()),
                 topology.responses_wrong() ? "WRONG" : "as expected",
                 wrong_mode || not_zero ? "WRONG" : "as documented", ok ? "OK" : "FAIL");
     return ok ? 0 : 1;
