@@ -43,6 +43,7 @@ impl<T: Real> Node<T> {
         self.last_frame_at = None;
         self.watchdog = false;
         self.watchdog_event = false;
+        self.housekeeping_due = false;
         inc(&mut self.counters.hellos);
         self.send(&Message::HelloAck(self.hello_ack()), out);
     }

@@ -109,6 +109,8 @@ pub struct Node<T: Real> {
     counters: NodeCounters,
     /// Cost of the last step as measured by the platform (instructions or cycles).
     step_cost: u32,
+    /// A housekeeping record is due and waits for a step with room on the line.
+    housekeeping_due: bool,
 }
 
 impl<T: Real> Node<T> {
@@ -137,6 +139,7 @@ impl<T: Real> Node<T> {
             rejected_seen: 0,
             counters: NodeCounters::default(),
             step_cost: 0,
+            housekeeping_due: false,
         })
     }
 

@@ -1,7 +1,10 @@
-//! The controller's records on the link: its events as they come (at most
-//! [`EVENTS_PER_STEP`] after each step, the rest after the next), its housekeeping every
-//! `housekeeping_every` steps.
+//! The controller's records on the link: its housekeeping every `housekeeping_every` steps
+//! and its events as they come, after the step's answer and telemetry, within one step of
+//! the UART's line time (docs/PROTOCOL.md, section 9): what does not fit waits for the next
+//! step (the housekeeping as a due flag, the events in the controller's queue).
 
+use hil_protocol::budget::{line_len, BYTES_PER_STEP};
+use hil_protocol::message::{EVENT_LEN, HOUSEKEEPING_LEN};
 use hil_protocol::{Event as WireEvent, Housekeeping as WireHousekeeping, Message};
 
 use controller::real::Real;
@@ -10,17 +13,36 @@ use crate::counters::inc;
 use crate::stepping::{to_f32, to_f64};
 use crate::Node;
 
-/// Events sent after one step at most: bounds the step's link time (2 frames of 36 bytes
-/// on the line, 0.36 ms at 2 Mbaud, beside the 52-byte answer: docs/PROTOCOL.md, section
-/// 9). A burst waits in the controller's queue (16; beyond it counted as dropped).
+/// Events sent after one step at most (bounds the step's work; the line budget may allow
+/// fewer).
 pub const EVENTS_PER_STEP: usize = 2;
 
 impl<T: Real> Node<T> {
-    pub(crate) fn send_events<F: FnMut(&[u8])>(&mut self, out: &mut F) {
+    /// After step `k`'s answer (and telemetry), `used` line bytes already sent: the due
+    /// housekeeping, then events, while the step stays within [`BYTES_PER_STEP`] (200 B at
+    /// 2 Mbaud and 1 kHz). With telemetry every step (`telemetry_every` 1: pipe and TCP
+    /// only, a UART needs 2 or more) there is no line rate to keep, and no limit.
+    pub(crate) fn send_records<F: FnMut(&[u8])>(&mut self, k: u32, mut used: usize, out: &mut F) {
+        let every = self.cfg.housekeeping_every;
+        if every > 0 && k.is_multiple_of(every) {
+            self.housekeeping_due = true;
+        }
+        let unbounded = self.cfg.telemetry_every == 1;
+        let fits =
+            |used: usize, payload: usize| unbounded || used + line_len(payload) <= BYTES_PER_STEP;
+        if self.housekeeping_due && fits(used, HOUSEKEEPING_LEN) {
+            self.housekeeping_due = false;
+            self.send_housekeeping(out);
+            used += line_len(HOUSEKEEPING_LEN);
+        }
         for _ in 0..EVENTS_PER_STEP {
+            if !fits(used, EVENT_LEN) {
+                return;
+            }
             let Some(e) = self.controller.pop_event() else {
                 return;
             };
+            used += line_len(EVENT_LEN);
             let wire = WireEvent {
                 step: e.step,
                 t: to_f64(e.t),
@@ -33,7 +55,7 @@ impl<T: Real> Node<T> {
         }
     }
 
-    pub(crate) fn send_housekeeping<F: FnMut(&[u8])>(&mut self, out: &mut F) {
+    fn send_housekeeping<F: FnMut(&[u8])>(&mut self, out: &mut F) {
         let h = self.controller.housekeeping();
         let wire = WireHousekeeping {
             steps: h.steps,

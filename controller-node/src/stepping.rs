@@ -1,7 +1,8 @@
 //! Sensor frames: one controller step per new `k`, answered by an ActuatorCommand of
 //! the frame's precision; a repeated `k` answered from the cache.
 
-use hil_protocol::message::status_flags;
+use hil_protocol::budget::line_len;
+use hil_protocol::message::{status_flags, ACTUATOR_F32_LEN, ACTUATOR_F64_LEN, TELEMETRY_LEN};
 use hil_protocol::{ActuatorCommand, Header, Message, NackReason, SensorFrame};
 
 use controller::controller::{Mode, Output, Sensors};
@@ -87,15 +88,17 @@ impl<T: Real> Node<T> {
         let answer = self.answer_of(s.k, &output, s.f64_wire);
         self.answer = Some(answer);
         self.send_answer(answer, out);
+        let mut used = line_len(if s.f64_wire {
+            ACTUATOR_F64_LEN
+        } else {
+            ACTUATOR_F32_LEN
+        });
         let every = self.cfg.telemetry_every;
         if every > 0 && s.k.is_multiple_of(every) {
             self.send_telemetry(s.k, out);
+            used += line_len(TELEMETRY_LEN);
         }
-        self.send_events(out);
-        let every = self.cfg.housekeeping_every;
-        if every > 0 && s.k.is_multiple_of(every) {
-            self.send_housekeeping(out);
-        }
+        self.send_records(s.k, used, out);
     }
 
     pub(crate) fn answer_of(&mut self, k: u32, o: &Output<T>, f64_wire: bool) -> Answer {

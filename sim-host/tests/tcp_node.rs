@@ -145,17 +145,19 @@ fn a_new_connection_starts_a_fresh_session_and_must_hello_first() -> R {
     }
     a.send(&sensor(0))?;
     let m = a.receive(Duration::from_millis(300));
-    // The answer, then the controller's records: the configuration loaded (an Event) and
-    // the housekeeping of step k = 0 (every 1000 steps by default).
-    let records = |m: &Message| matches!(m, Message::Event(_) | Message::Housekeeping(_));
+    // The answer, then what the line allows (docs/PROTOCOL.md 9): the telemetry when due,
+    // the housekeeping of step k = 0 (every 1000 steps by default), an event if room is left.
+    let records = |m: &Message| {
+        matches!(
+            m,
+            Message::Event(_) | Message::Housekeeping(_) | Message::Telemetry(_)
+        )
+    };
     if !matches!(m.first(), Some(Message::ActuatorCommandF64(_)))
         || !m[1..].iter().all(records)
         || !m
             .iter()
             .any(|x| matches!(x, Message::Housekeeping(h) if h.steps == 1))
-        || !m
-            .iter()
-            .any(|x| matches!(x, Message::Event(e) if e.id == 0x0005))
     {
         return Err(format!("first session's frame: {m:?}"));
     }
