@@ -366,9 +366,9 @@ fn struct_size() {
     );
 }
 
-#[test]
-fn f32_variant_steps_and_refuses_nan() {
-    let mut s = storage();
+/// An f32 controller in `s`: one step at 1.6 s (Active), then one with a NaN force
+/// (refused); the handle and the refused step's output.
+fn f32_active_then_nan(s: &mut Storage) -> (*mut dsr_controller_f32, dsr_output_f32) {
     let mut c = null_mut();
     let st = unsafe {
         dsr_init_f32(
@@ -396,38 +396,20 @@ fn f32_variant_steps_and_refuses_nan() {
         unsafe { dsr_step_f32(c, &s32, &mut out) },
         DSR_STEP_INPUT_NON_FINITE
     );
+    (c, out)
+}
+
+#[test]
+fn f32_variant_steps_and_refuses_nan() {
+    let mut s = storage();
+    let (_, out) = f32_active_then_nan(&mut s);
     assert_eq!(out.torques, [0.0; 7]);
 }
 
 #[test]
 fn f32_housekeeping_and_events() {
     let mut s = storage();
-    let mut c = null_mut();
-    let st = unsafe {
-        dsr_init_f32(
-            s.0.as_mut_ptr().cast(),
-            STORAGE_BYTES,
-            &config(),
-            null_mut(),
-            &mut c,
-        )
-    };
-    assert_eq!(st, DSR_OK);
-    let x = sensors(1.6);
-    let mut s32 = dsr_sensors_f32 {
-        t: x.t as f32,
-        q: x.q.map(|v| v as f32),
-        qd: [0.0; 9],
-        fe: 0.0,
-    };
-    let mut out = dsr_output_f32::default();
-    assert_eq!(unsafe { dsr_step_f32(c, &s32, &mut out) }, DSR_OK);
-    s32.t = 1.601;
-    s32.fe = f32::NAN;
-    assert_eq!(
-        unsafe { dsr_step_f32(c, &s32, &mut out) },
-        DSR_STEP_INPUT_NON_FINITE
-    );
+    let (c, _) = f32_active_then_nan(&mut s);
     let mut hk = dsr_housekeeping_f32 {
         struct_size: DSR_HOUSEKEEPING_F32_V1_SIZE - 1,
         ..Default::default()
