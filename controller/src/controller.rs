@@ -328,16 +328,27 @@ impl<T: Real> State<T> {
         self.mode = mode;
     }
 
+    /// What an event is stamped with: the last taken step's time (NaN before the first).
+    fn event_time(&self) -> T {
+        self.last_t.unwrap_or(crate::real::c(f64::NAN))
+    }
+
     /// Queues an event stamped with the step count and the last taken step's time.
     fn raise(&mut self, id: EventId, severity: Severity, arg: u32) {
-        let t = self.last_t.unwrap_or(crate::real::c(f64::NAN));
         self.events.push(Event {
             id,
             severity,
             step: self.steps,
-            t,
+            t: self.event_time(),
             arg,
         });
+    }
+
+    /// Latches `faults`, raising the event of each one not latched before.
+    fn latch(&mut self, faults: Faults) {
+        let t = self.event_time();
+        latch_events(faults, self.latched, self.steps, t, &mut self.events);
+        self.latched |= faults;
     }
 
     /// Carries the record (counters, latched faults, step counts, events, the last
@@ -582,10 +593,7 @@ impl<T: Real> Controller<T> {
             }
             Command::Safe => {
                 self.set_mode(Mode::Safe);
-                let t = self.st.last_t.unwrap_or(crate::real::c(f64::NAN));
-                let st = &mut self.st;
-                latch_events(Faults::SAFE_MODE, st.latched, st.steps, t, &mut st.events);
-                st.latched |= Faults::SAFE_MODE;
+                self.st.latch(Faults::SAFE_MODE);
             }
         }
     }
@@ -648,6 +656,7 @@ impl<T: Real> Controller<T> {
         let refused = faults.contains(Faults::REFUSING);
         let mut faults = faults;
         if refused {
+            self.st.refused = self.st.refused.saturating_add(1);
             self.st.refused_in_row = self.st.refused_in_row.saturating_add(1);
             if self.st.refused_in_row >= self.cfg.fault_limit && self.st.mode != Mode::Safe {
                 self.set_mode(Mode::Safe);
@@ -656,19 +665,8 @@ impl<T: Real> Controller<T> {
         } else {
             self.st.refused_in_row = 0;
         }
-        if refused {
-            self.st.refused = self.st.refused.saturating_add(1);
-        }
         self.st.counters.record(faults);
-        let t = self.st.last_t.unwrap_or(crate::real::c(f64::NAN));
-        latch_events(
-            faults,
-            self.st.latched,
-            self.st.steps,
-            t,
-            &mut self.st.events,
-        );
-        self.st.latched |= faults;
+        self.st.latch(faults);
         self.st.last_faults = faults;
         self.st.tau0 = torques[0];
         Output {

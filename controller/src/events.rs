@@ -98,6 +98,29 @@ pub enum Severity {
     Critical = 3,
 }
 
+impl Severity {
+    /// The severity of code `c` (its discriminant, as the wire and the C ABI carry it).
+    pub const fn from_code(c: u8) -> Option<Self> {
+        match c {
+            0 => Some(Self::Info),
+            1 => Some(Self::Warning),
+            2 => Some(Self::Error),
+            3 => Some(Self::Critical),
+            _ => None,
+        }
+    }
+
+    /// The dictionary's name (`info`, `warning`, `error`, `critical`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Info => "info",
+            Self::Warning => "warning",
+            Self::Error => "error",
+            Self::Critical => "critical",
+        }
+    }
+}
+
 /// Each fault's severity, index = bit (the dictionary's `[[faults]]` `severity`).
 pub const FAULT_SEVERITY: [Severity; Faults::COUNT] = {
     use Severity::*;

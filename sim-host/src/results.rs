@@ -77,19 +77,14 @@ pub fn write_events(path: &Path, log: &sim_core::endpoint::EventLog) -> Result<(
     use std::fmt::Write as _;
     let mut s = String::from("step,t,id,name,severity,arg\n");
     for e in &log.events {
-        let severity = match e.severity {
-            controller::Severity::Info => "info",
-            controller::Severity::Warning => "warning",
-            controller::Severity::Error => "error",
-            controller::Severity::Critical => "critical",
-        };
         let _ = writeln!(
             s,
-            "{},{},{:#06x},{},{severity},{:#x}",
+            "{},{},{:#06x},{},{},{:#x}",
             e.step,
             e.t,
             e.id.0,
             e.id.name().unwrap_or("UNKNOWN"),
+            e.severity.name(),
             e.arg
         );
     }

@@ -93,13 +93,8 @@ fn event_of(e: &hil_protocol::Event) -> controller::Event<f64> {
     use controller::{EventId, Severity};
     controller::Event {
         id: EventId(e.id),
-        // The decoder refused a severity out of range.
-        severity: match e.severity {
-            0 => Severity::Info,
-            1 => Severity::Warning,
-            2 => Severity::Error,
-            _ => Severity::Critical,
-        },
+        // The decoder refused a severity out of range (`SEVERITY_MAX`).
+        severity: Severity::from_code(e.severity).unwrap_or(Severity::Critical),
         step: e.step,
         t: e.t,
         arg: e.arg,
