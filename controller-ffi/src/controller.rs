@@ -244,19 +244,41 @@ pub(crate) unsafe fn get_telemetry<T: Abi>(
         check_ptr(out)?;
         // SAFETY: contract of dsr_get_telemetry_*.
         let h = unsafe { handle::<T>(c) }?;
-        // SAFETY: non-null and aligned (checked); the first field is the u32 struct_size.
-        let size = unsafe { core::ptr::read(out.cast::<u32>()) };
-        if size < T::TELEMETRY_V1_SIZE {
-            return Err(DSR_E_STRUCT_SIZE);
+        // SAFETY: `out` checked non-null and aligned, writable per the contract.
+        unsafe {
+            write_versioned(
+                out,
+                T::TELEMETRY_V1_SIZE,
+                T::telemetry(h.controller.telemetry()),
+            )
         }
-        // A larger struct (a newer header) gets the fields this library knows; its tail
-        // is left as the caller set it and `struct_size` says where ours end.
-        // SAFETY: the caller's struct has at least TELEMETRY_V1_SIZE bytes (its own
-        // declaration), which is this library's whole struct.
-        unsafe { core::ptr::write(out, T::telemetry(h.controller.telemetry())) };
-        Ok(DSR_OK)
     };
     status_of(run())
+}
+
+/// Fills a caller's versioned struct (first field its `u32` `struct_size`) with `value`,
+/// whose own size is `v1`, the smallest a caller may declare: `DSR_E_STRUCT_SIZE` below
+/// it. A larger struct (a newer header) gets the fields this library knows; its tail is
+/// left as the caller set it, and `struct_size` (written with `value`) says where ours end.
+///
+/// # Safety
+/// `out` is non-null, aligned, and writable for the `struct_size` bytes it declares.
+pub(crate) unsafe fn write_versioned<U: Copy>(
+    out: *mut U,
+    v1: u32,
+    value: U,
+) -> Result<dsr_status, dsr_status> {
+    // SAFETY: non-null and aligned (the caller's contract); the first field is the u32
+    // struct_size.
+    let size = unsafe { core::ptr::read(out.cast::<u32>()) };
+    if size < v1 {
+        return Err(DSR_E_STRUCT_SIZE);
+    }
+    // SAFETY: the caller's struct has at least `v1` bytes (its own declaration), which is
+    // the size of `U` (asserted at compile time beside each versioned struct: the
+    // telemetry's in types.rs, the housekeeping's in housekeeping.rs).
+    unsafe { core::ptr::write(out, value) };
+    Ok(DSR_OK)
 }
 
 pub(crate) fn command_of(code: u32) -> Option<Command> {

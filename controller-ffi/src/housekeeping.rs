@@ -5,7 +5,7 @@ use core::mem::size_of;
 
 use controller::{Event, Housekeeping, Real, Severity};
 
-use crate::controller::{handle, mode_code, Abi};
+use crate::controller::{handle, mode_code, write_versioned, Abi};
 use crate::status::*;
 use crate::types::{dsr_controller_f32, dsr_controller_f64};
 
@@ -273,15 +273,9 @@ unsafe fn get_housekeeping<T: Records + Real>(
         check_ptr(out)?;
         // SAFETY: contract of dsr_get_housekeeping_*.
         let h = unsafe { handle::<T>(c) }?;
-        // SAFETY: non-null and aligned (checked); the first field is the u32 struct_size.
-        let size = unsafe { core::ptr::read(out.cast::<u32>()) };
-        if size < T::HOUSEKEEPING_V1_SIZE {
-            return Err(DSR_E_STRUCT_SIZE);
-        }
-        // SAFETY: the caller's struct has at least HOUSEKEEPING_V1_SIZE bytes, this
-        // library's whole struct (a newer caller's tail is left as it set it).
-        unsafe { core::ptr::write(out, T::housekeeping(&h.controller.housekeeping())) };
-        Ok(DSR_OK)
+        let record = T::housekeeping(&h.controller.housekeeping());
+        // SAFETY: `out` checked non-null and aligned, writable per the contract.
+        unsafe { write_versioned(out, T::HOUSEKEEPING_V1_SIZE, record) }
     };
     status_of(run())
 }
