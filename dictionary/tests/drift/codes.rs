@@ -118,15 +118,10 @@ fn one_code_per_mode_command_on_the_wire_and_in_the_c_abi() {
 
 #[test]
 fn events_are_the_controllers() {
-    use controller::events::{EventId, Severity as Sev, FAULT_EVENT_NAMES, FAULT_SEVERITY};
+    use controller::events::{EventId, FAULT_EVENT_NAMES, FAULT_SEVERITY};
     use dsr_dictionary::Severity;
     let d = dict();
-    let sev = |s: Sev| match s {
-        Sev::Info => Severity::Info,
-        Sev::Warning => Severity::Warning,
-        Sev::Error => Severity::Error,
-        Sev::Critical => Severity::Critical,
-    };
+    let sev = |s: Severity| format!("{s:?}").to_lowercase();
     // Every ID the dictionary lists has the controller's name, and no other ID has one.
     let ours: Vec<_> = d.events.iter().map(|e| (e.id, e.name.as_str())).collect();
     let rust: Vec<_> = (0..=u16::MAX)
@@ -145,8 +140,8 @@ fn events_are_the_controllers() {
         assert_eq!(FAULT_EVENT_NAMES[f.bit as usize], e.name);
         assert_eq!(e.severity, f.severity, "{}", e.name);
         assert_eq!(
-            sev(FAULT_SEVERITY[f.bit as usize]),
-            f.severity,
+            FAULT_SEVERITY[f.bit as usize].name(),
+            sev(f.severity),
             "{}",
             f.name
         );

@@ -127,18 +127,22 @@ fn header_constants_are_the_dictionarys() {
         controller::events::EVENT_CAPACITY as u64,
     );
     assert_eq!(prefixed(&defs, "DSR_EVENT_"), events, "DSR_EVENT_*");
-    let severities: BTreeMap<String, u64> =
-        [("INFO", 0), ("WARNING", 1), ("ERROR", 2), ("CRITICAL", 3)]
-            .into_iter()
-            .map(|(n, v)| (n.to_owned(), v))
-            .collect();
+    // Severities: the controller's codes and the dictionary's names, one define each.
+    let severities: BTreeMap<String, u64> = (0..=u8::MAX)
+        .filter_map(|c| controller::Severity::from_code(c).map(|s| (s, c)))
+        .map(|(s, c)| (s.name().to_uppercase(), u64::from(c)))
+        .collect();
     assert_eq!(
         prefixed(&defs, "DSR_SEVERITY_"),
         severities,
         "DSR_SEVERITY_*"
     );
     for e in &d.events {
-        let code = severities[&format!("{:?}", e.severity).to_uppercase()];
-        assert!(code <= 3, "{}", e.name);
+        let name = format!("{:?}", e.severity).to_uppercase();
+        assert!(
+            severities.contains_key(&name),
+            "{}: severity {name}",
+            e.name
+        );
     }
 }
