@@ -45,6 +45,8 @@ pub struct NodeCounters {
     pub housekeeping_sent: u32,
     /// Event frames sent (each drained from the controller's queue).
     pub events_sent: u32,
+    /// Navigation frames sent (after a flight step's telemetry).
+    pub navigation_sent: u32,
     /// Watchdog trips.
     pub watchdog_trips: u32,
     /// Frames that could not be encoded (a defect if non-zero).

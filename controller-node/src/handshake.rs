@@ -44,6 +44,7 @@ impl<T: Real> Node<T> {
         self.watchdog = false;
         self.watchdog_event = false;
         self.housekeeping_due = false;
+        self.navigation_due = false;
         inc(&mut self.counters.hellos);
         self.send(&Message::HelloAck(self.hello_ack()), out);
     }

@@ -64,7 +64,7 @@ pub use settings::{NodeConfig, DEFAULT_HOUSEKEEPING_EVERY, DEFAULT_MAX_STEP_JUMP
 
 use config_upload::MARK_WORDS;
 use counters::inc;
-use stepping::{Answer, Received};
+use stepping::{Answer, Input, Received};
 
 /// The caller's monotonic clock, microseconds since an arbitrary epoch.
 pub type Clock = u64;
@@ -111,6 +111,9 @@ pub struct Node<T: Real> {
     step_cost: u32,
     /// A housekeeping record is due and waits for a step with room on the line.
     housekeeping_due: bool,
+    /// The navigation's estimate is due (after a flight step's telemetry) and waits for a
+    /// step with room on the line.
+    navigation_due: bool,
 }
 
 impl<T: Real> Node<T> {
@@ -140,6 +143,7 @@ impl<T: Real> Node<T> {
             counters: NodeCounters::default(),
             step_cost: 0,
             housekeeping_due: false,
+            navigation_due: false,
         })
     }
 
@@ -280,8 +284,10 @@ impl<T: Real> Node<T> {
                 &h,
                 Received {
                     k: s.k,
-                    q: s.q.map(f64::from),
-                    qd: s.qd.map(f64::from),
+                    input: Input::Full {
+                        q: s.q.map(f64::from),
+                        qd: s.qd.map(f64::from),
+                    },
                     fe: f64::from(s.fe),
                     f64_wire: false,
                 },
@@ -298,9 +304,49 @@ impl<T: Real> Node<T> {
                     &h,
                     Received {
                         k: s.k,
-                        q: s.q,
-                        qd: s.qd,
+                        input: Input::Full { q: s.q, qd: s.qd },
                         fe: s.fe,
+                        f64_wire: true,
+                    },
+                    out,
+                )
+            }
+            Message::FlightFrameF32(f) => self.on_sensors(
+                now,
+                &h,
+                Received {
+                    k: f.k,
+                    input: Input::Flight {
+                        gyro: f64::from(f.gyro),
+                        star: f64::from(f.star),
+                        encoders: f.encoders.map(f64::from),
+                        camera: f.camera.map(f64::from),
+                        fresh: f.fresh,
+                    },
+                    fe: f64::from(f.fe),
+                    f64_wire: false,
+                },
+                out,
+            ),
+            Message::FlightFrameF64(f) => {
+                if !self.cfg.f64_frames {
+                    inc(&mut self.counters.unsupported);
+                    self.nack(&h, NackReason::Unsupported, out);
+                    return;
+                }
+                self.on_sensors(
+                    now,
+                    &h,
+                    Received {
+                        k: f.k,
+                        input: Input::Flight {
+                            gyro: f.gyro,
+                            star: f.star,
+                            encoders: f.encoders,
+                            camera: f.camera,
+                            fresh: f.fresh,
+                        },
+                        fe: f.fe,
                         f64_wire: true,
                     },
                     out,
@@ -313,7 +359,8 @@ impl<T: Real> Node<T> {
             | Message::ActuatorCommandF64(_)
             | Message::Telemetry(_)
             | Message::Housekeeping(_)
-            | Message::Event(_) => {
+            | Message::Event(_)
+            | Message::Navigation(_) => {
                 inc(&mut self.counters.unsupported);
                 self.nack(&h, NackReason::Unsupported, out);
             }

@@ -1,11 +1,13 @@
-//! The controller's records on the link: its housekeeping every `housekeeping_every` steps
-//! and its events as they come, after the step's answer and telemetry, within one step of
-//! the UART's line time (docs/PROTOCOL.md, section 9): what does not fit waits for the next
-//! step (the housekeeping as a due flag, the events in the controller's queue).
+//! The controller's records on the link: the navigation's estimate after a flight step's
+//! telemetry, its housekeeping every `housekeeping_every` steps and its events as they
+//! come, after the step's answer and telemetry, within one step of the UART's line time
+//! (docs/PROTOCOL.md, section 9): what does not fit waits for the next step (the estimate
+//! and the housekeeping as due flags, sent as they are then; the events in the
+//! controller's queue).
 
 use hil_protocol::budget::{line_len, BYTES_PER_STEP};
-use hil_protocol::message::{EVENT_LEN, HOUSEKEEPING_LEN};
-use hil_protocol::{Event as WireEvent, Housekeeping as WireHousekeeping, Message};
+use hil_protocol::message::{EVENT_LEN, HOUSEKEEPING_LEN, NAVIGATION_LEN};
+use hil_protocol::{Event as WireEvent, Housekeeping as WireHousekeeping, Message, Navigation};
 
 use controller::real::Real;
 
@@ -30,6 +32,11 @@ impl<T: Real> Node<T> {
         let unbounded = self.cfg.telemetry_every == 1;
         let fits =
             |used: usize, payload: usize| unbounded || used + line_len(payload) <= BYTES_PER_STEP;
+        if self.navigation_due && fits(used, NAVIGATION_LEN) {
+            self.navigation_due = false;
+            self.send_navigation(k, out);
+            used += line_len(NAVIGATION_LEN);
+        }
         if self.housekeeping_due && fits(used, HOUSEKEEPING_LEN) {
             self.housekeeping_due = false;
             self.send_housekeeping(out);
@@ -53,6 +60,26 @@ impl<T: Real> Node<T> {
             inc(&mut self.counters.events_sent);
             self.send(&Message::Event(wire), out);
         }
+    }
+
+    /// The navigation's estimate of step `k` (the last flight step).
+    fn send_navigation<F: FnMut(&[u8])>(&mut self, k: u32, out: &mut F) {
+        let n = self.controller.navigation();
+        let wire = Navigation {
+            k,
+            // The 15 flags fit the wire's 16 bits (`NavFlags::COUNT`).
+            flags: (n.flags.0 & u32::from(hil_protocol::message::NAV_FLAGS_MASK)) as u16,
+            attitude: n.attitude.map(to_f32),
+            gyro_bias: to_f32(n.gyro_bias),
+            attitude_std: n.attitude_std.map(to_f32),
+            joints: n.joints.map(to_f32),
+            joint_rates: n.joint_rates.map(to_f32),
+            velocity: n.velocity.map(to_f32),
+            offsets: n.offsets.map(to_f32),
+            offset_std: n.offset_std.map(to_f32),
+        };
+        inc(&mut self.counters.navigation_sent);
+        self.send(&Message::Navigation(wire), out);
     }
 
     fn send_housekeeping<F: FnMut(&[u8])>(&mut self, out: &mut F) {

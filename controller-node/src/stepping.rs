@@ -1,11 +1,13 @@
-//! Sensor frames: one controller step per new `k`, answered by an ActuatorCommand of
-//! the frame's precision; a repeated `k` answered from the cache.
+//! Sensor frames (the full state, or the flight sensor suite's measurements): one
+//! controller step per new `k`, answered by an ActuatorCommand of the frame's precision; a
+//! repeated `k` answered from the cache.
 
 use hil_protocol::budget::line_len;
 use hil_protocol::message::{status_flags, ACTUATOR_F32_LEN, ACTUATOR_F64_LEN, TELEMETRY_LEN};
 use hil_protocol::{ActuatorCommand, Header, Message, NackReason, SensorFrame};
 
 use controller::controller::{Mode, Output, Sensors};
+use controller::nav::{Fresh, Measurements};
 use controller::faults::Faults;
 use controller::real::Real;
 
@@ -19,11 +21,24 @@ pub(crate) enum Answer {
     F64(ActuatorCommand<f64>),
 }
 
+/// What a sensor frame measured.
+pub(crate) enum Input {
+    /// The full state (SensorFrame): `q`, `q'`.
+    Full { q: [f64; 9], qd: [f64; 9] },
+    /// The flight sensor suite (FlightFrame): the navigation estimates the state.
+    Flight {
+        gyro: f64,
+        star: f64,
+        encoders: [f64; 6],
+        camera: [f64; 3],
+        fresh: u16,
+    },
+}
+
 /// Precision-independent view of a received sensor frame.
 pub(crate) struct Received {
     pub(crate) k: u32,
-    pub(crate) q: [f64; 9],
-    pub(crate) qd: [f64; 9],
+    pub(crate) input: Input,
     pub(crate) fe: f64,
     pub(crate) f64_wire: bool,
 }
@@ -75,13 +90,37 @@ impl<T: Real> Node<T> {
         let c = |v: f64| -> T { nalgebra::convert(v) };
         // The frame's `k` is the step count: the controller's time is `k dt` and its time
         // checks compare counts (`Controller::step_at`; `t` is not read).
-        let sensors = Sensors {
-            t: T::zero(),
-            q: s.q.map(c),
-            qd: s.qd.map(c),
-            fe: c(s.fe),
+        let k = u64::from(s.k);
+        let flight = matches!(s.input, Input::Flight { .. });
+        let output = match s.input {
+            Input::Full { q, qd } => {
+                let sensors = Sensors {
+                    t: T::zero(),
+                    q: q.map(c),
+                    qd: qd.map(c),
+                    fe: c(s.fe),
+                };
+                self.controller.step_at(k, &sensors)
+            }
+            Input::Flight {
+                gyro,
+                star,
+                encoders,
+                camera,
+                fresh,
+            } => {
+                let m = Measurements {
+                    t: T::zero(),
+                    gyro: c(gyro),
+                    star: c(star),
+                    encoders: encoders.map(c),
+                    camera: camera.map(c),
+                    fe: c(s.fe),
+                    fresh: Fresh(fresh),
+                };
+                self.controller.step_flight_at(k, &m)
+            }
         };
-        let output = self.controller.step_at(u64::from(s.k), &sensors);
         self.last_k = Some(s.k);
         self.last_frame_at = Some(now);
         inc(&mut self.counters.steps);
@@ -97,6 +136,8 @@ impl<T: Real> Node<T> {
         if every > 0 && s.k.is_multiple_of(every) {
             self.send_telemetry(s.k, out);
             used += line_len(TELEMETRY_LEN);
+            // The navigation's estimate with the telemetry, when the line has room.
+            self.navigation_due = flight;
         }
         self.send_records(s.k, used, out);
     }

@@ -9,6 +9,7 @@ use crate::config_keys::{self, key_name, key_names};
 use crate::contact::EstimatorConfig;
 use crate::model::params::ParamError;
 use crate::model::Params;
+use crate::nav::NavConfig;
 use crate::real::{c, Real};
 use crate::squeeze::SqueezeConfig;
 
@@ -373,6 +374,10 @@ pub struct Config<T> {
     /// Internal-force (squeeze) regulation (absent from a file: off, the paper's).
     #[cfg_attr(feature = "serde", serde(default = "SqueezeConfig::off"))]
     pub squeeze: SqueezeConfig<T>,
+    /// Navigation tuning for the flight sensor suite (`step_flight`; absent from a file:
+    /// the nominal suite's, docs/MODEL.md "Flight sensor suite").
+    #[cfg_attr(feature = "serde", serde(default = "NavConfig::nominal"))]
+    pub nav: NavConfig<T>,
 }
 
 /// Why a configuration was refused.
@@ -557,6 +562,7 @@ impl<T: Real> Config<T> {
             filter: FilterConfig::off(),
             squeeze: SqueezeConfig::off(),
             actuators: ActuatorModel::paper(),
+            nav: NavConfig::nominal(),
         }
     }
 
@@ -774,6 +780,7 @@ impl<T: Real> Config<T> {
             }
         }
         all_non_negative(&key_names!("squeeze.band", 2), &self.squeeze.band)?;
+        self.nav.check()?;
         if self.fault_limit == 0 {
             return Err(err(
                 key_name!("fault_limit"),

@@ -436,7 +436,7 @@ impl<T: Real> Controller<T> {
     /// A controller in Standby with a validated configuration.
     pub fn new(cfg: Config<T>) -> Result<Self, ConfigError> {
         let cfg = cfg.validated()?;
-        let nav = Navigator::nominal(cfg.dt);
+        let nav = Navigator::of_valid(cfg.nav, cfg.dt);
         Ok(Self {
             st: State::new(&cfg),
             derived: Derived::new(&cfg),
@@ -446,12 +446,15 @@ impl<T: Real> Controller<T> {
         })
     }
 
-    /// Replaces the navigation's tuning (not while Active); its memory restarts.
+    /// Replaces the navigation's tuning, `nav` of the configuration (not while Active);
+    /// its memory restarts. [`Controller::reconfigure`] does the same for the whole
+    /// configuration.
     pub fn set_navigation(&mut self, nav: NavConfig<T>) -> Result<(), NavConfigError> {
         if self.st.mode == Mode::Active {
             return Err(NavConfigError::Busy);
         }
         self.nav = Navigator::new(nav, self.cfg.dt)?;
+        self.cfg.nav = nav;
         Ok(())
     }
 
@@ -494,6 +497,7 @@ impl<T: Real> Controller<T> {
         };
         let old = core::mem::replace(&mut self.st, State::new(&cfg));
         self.derived = Derived::new(&cfg);
+        self.nav = Navigator::of_valid(cfg.nav, cfg.dt);
         self.cfg = cfg;
         self.st.keep_record(&old);
         self.st.latched = old.latched;

@@ -61,3 +61,8 @@ pub const MIN_TELEMETRY_DECIMATION: usize =
 // The f32 periodic frames are the UART configuration: refuse to build otherwise.
 const _: () = assert!(fits_budget(line_len(SENSOR_F32_LEN)));
 const _: () = assert!(fits_budget(line_len(ACTUATOR_F32_LEN)));
+const _: () = assert!(fits_budget(line_len(crate::message::FLIGHT_F32_LEN)));
+// The navigation's estimate follows an f32 answer within one step of line time.
+const _: () = assert!(
+    line_len(ACTUATOR_F32_LEN) + line_len(crate::message::NAVIGATION_LEN) <= BYTES_PER_STEP
+);

@@ -11,8 +11,9 @@ use crc::{Crc, CRC_32_ISCSI};
 
 /// Protocol version carried in every header. 2: the dictionary hash in Hello/HelloAck and
 /// the mode codes of the dictionary (0 Enable ... 3 Safe, as in the C header). 3: the
-/// controller's Housekeeping and Event messages (0x51, 0x52).
-pub const PROTOCOL_VERSION: u8 = 3;
+/// controller's Housekeeping and Event messages (0x51, 0x52). 4: the flight sensor frame
+/// (0x32, 0x33) and the navigation's estimate (0x53).
+pub const PROTOCOL_VERSION: u8 = 4;
 /// Frame delimiter; COBS guarantees it never occurs inside a frame.
 pub const DELIMITER: u8 = 0x00;
 /// Header length.

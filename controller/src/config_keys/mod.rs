@@ -6,7 +6,7 @@
 //! `fault_limit` as an integer, everything else as the value in its SI unit. Keys are
 //! grouped by section (`0x00xx` top level, `0x01xx` model, `0x02xx` mission, `0x03xx`
 //! impedance, `0x04xx` funnel, `0x05xx` PPC, `0x06xx` RBF, `0x07xx` PD, `0x08xx` torque
-//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter, `0x0Cxx` actuator model, `0x0Dxx` squeeze regulation). **A key, once published, keeps its meaning**: new
+//! limits, `0x09xx` input limits, `0x0Axx` contact estimator, `0x0Bxx` measurement filter, `0x0Cxx` actuator model, `0x0Dxx` squeeze regulation, `0x0Exx` navigation). **A key, once published, keeps its meaning**: new
 //! parameters get new keys.
 //!
 //! `no_std`, no allocation, no panics: [`get`] and [`set`] are one `match` each.
@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 155;
+pub const KEY_COUNT: usize = 184;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -449,6 +449,35 @@ key_table! {
     0x0D03, "squeeze.setpoint[2]", Num, (squeeze.setpoint[2]);
     0x0D04, "squeeze.band[0]", Num, (squeeze.band[0]);
     0x0D05, "squeeze.band[1]", Num, (squeeze.band[1]);
+    0x0E00, "nav.gyro_arw", Num, (nav.gyro_arw);
+    0x0E01, "nav.gyro_rrw", Num, (nav.gyro_rrw);
+    0x0E02, "nav.gyro_bias_sigma", Num, (nav.gyro_bias_sigma);
+    0x0E03, "nav.gyro_range", Num, (nav.gyro_range);
+    0x0E04, "nav.gyro_frozen_steps", Count, (nav.gyro_frozen_steps);
+    0x0E05, "nav.star_noise", Num, (nav.star_noise);
+    0x0E06, "nav.star_latency", Count, (nav.star_latency);
+    0x0E07, "nav.star_gate", Num, (nav.star_gate);
+    0x0E08, "nav.star_stale_steps", Count, (nav.star_stale_steps);
+    0x0E09, "nav.star_reacquire", Count, (nav.star_reacquire);
+    0x0E0A, "nav.encoder_noise", Num, (nav.encoder_noise);
+    0x0E0B, "nav.model_accel_noise", Num, (nav.model_accel_noise);
+    0x0E0C, "nav.model_accel_fraction", Num, (nav.model_accel_fraction);
+    0x0E0D, "nav.actuator_bandwidth", Num, (nav.actuator_bandwidth);
+    0x0E0E, "nav.model_accel_memory", Num, (nav.model_accel_memory);
+    0x0E0F, "nav.free_accel_noise", Num, (nav.free_accel_noise);
+    0x0E10, "nav.encoder_gate", Num, (nav.encoder_gate);
+    0x0E11, "nav.encoder_stale_steps", Count, (nav.encoder_stale_steps);
+    0x0E12, "nav.encoder_frozen_angle", Num, (nav.encoder_frozen_angle);
+    0x0E13, "nav.encoder_reacquire", Count, (nav.encoder_reacquire);
+    0x0E14, "nav.offsets", Flag, (nav.offsets);
+    0x0E15, "nav.offset_sigma", Num, (nav.offset_sigma);
+    0x0E16, "nav.offset_walk", Num, (nav.offset_walk);
+    0x0E17, "nav.closure_noise[0]", Num, (nav.closure_noise[0]);
+    0x0E18, "nav.closure_noise[1]", Num, (nav.closure_noise[1]);
+    0x0E19, "nav.offset_gate", Num, (nav.offset_gate);
+    0x0E1A, "nav.camera_noise[0]", Num, (nav.camera_noise[0]);
+    0x0E1B, "nav.camera_noise[1]", Num, (nav.camera_noise[1]);
+    0x0E1C, "nav.camera_latency", Count, (nav.camera_latency);
 }
 
 /// The `i`-th key of the table.

@@ -17,6 +17,7 @@ use crate::config::{
 };
 use crate::contact::EstimatorConfig;
 use crate::model::{Link, Params};
+use crate::nav::NavConfig;
 use crate::squeeze::SqueezeConfig;
 
 const fn str_eq(a: &str, b: &str) -> bool {
@@ -164,7 +165,7 @@ covers!(
     Config,
     "",
     [dt, motor_start, auto_enable, law, force_feedforward, torque_limit, fault_limit],
-    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter, actuators, squeeze]
+    sections [model, contact, mission, impedance, funnel, ppc, rbf, pd, input_limits, filter, actuators, squeeze, nav]
 );
 covers!(
     Params,
@@ -236,6 +237,39 @@ covers!(
 covers!(PpcConfig, "ppc.", [k, slope]);
 covers!(RbfConfig, "rbf.", [enabled, centres, width, rate, leak]);
 covers!(PdConfig, "pd.", [kp, kd]);
+covers!(
+    NavConfig,
+    "nav.",
+    [
+        gyro_arw,
+        gyro_rrw,
+        gyro_bias_sigma,
+        gyro_range,
+        gyro_frozen_steps,
+        star_noise,
+        star_latency,
+        star_gate,
+        star_stale_steps,
+        star_reacquire,
+        encoder_noise,
+        model_accel_noise,
+        model_accel_fraction,
+        actuator_bandwidth,
+        model_accel_memory,
+        free_accel_noise,
+        encoder_gate,
+        encoder_stale_steps,
+        encoder_frozen_angle,
+        encoder_reacquire,
+        offsets,
+        offset_sigma,
+        offset_walk,
+        closure_noise,
+        offset_gate,
+        camera_noise,
+        camera_latency,
+    ]
+);
 covers!(
     InputLimits,
     "input_limits.",

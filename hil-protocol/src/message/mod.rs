@@ -6,10 +6,12 @@
 use crate::wire::{Overflow, Reader, Underflow, Writer};
 use crate::{DecodeError, EncodeError};
 
+mod flight;
 mod float;
 mod payload;
 mod records;
 
+pub use flight::{FlightFrame, Navigation, FRESH_MASK, NAVIGATION_LEN, NAV_FLAGS_MASK};
 pub use float::WireFloat;
 pub use payload::*;
 pub use records::{Event, Housekeeping, EVENT_LEN, HOUSEKEEPING_LEN, MODE_MAX, SEVERITY_MAX};
@@ -39,6 +41,10 @@ pub enum MessageType {
     SensorFrameF32 = 0x30,
     /// Sensor frame, f64 fields (pipe/TCP, bit-exact).
     SensorFrameF64 = 0x31,
+    /// Flight sensor frame, f32 fields (UART; since version 4).
+    FlightFrameF32 = 0x32,
+    /// Flight sensor frame, f64 fields (pipe/TCP, bit-exact; since version 4).
+    FlightFrameF64 = 0x33,
     /// Actuator command, f32 fields (UART).
     ActuatorCommandF32 = 0x40,
     /// Actuator command, f64 fields (pipe/TCP, bit-exact).
@@ -49,6 +55,8 @@ pub enum MessageType {
     Housekeeping = 0x51,
     /// One controller event (since version 3).
     Event = 0x52,
+    /// The navigation's estimate (since version 4).
+    Navigation = 0x53,
     /// Liveness and error-counter snapshot.
     Heartbeat = 0x60,
     /// Negative answer with a reason code.
@@ -57,7 +65,7 @@ pub enum MessageType {
 
 impl MessageType {
     /// Every defined type, in identifier order.
-    pub const ALL: [MessageType; 16] = [
+    pub const ALL: [MessageType; 19] = [
         Self::Hello,
         Self::HelloAck,
         Self::ConfigSet,
@@ -67,11 +75,14 @@ impl MessageType {
         Self::ModeCommand,
         Self::SensorFrameF32,
         Self::SensorFrameF64,
+        Self::FlightFrameF32,
+        Self::FlightFrameF64,
         Self::ActuatorCommandF32,
         Self::ActuatorCommandF64,
         Self::Telemetry,
         Self::Housekeeping,
         Self::Event,
+        Self::Navigation,
         Self::Heartbeat,
         Self::Nack,
     ];
@@ -88,11 +99,14 @@ impl MessageType {
             0x20 => Self::ModeCommand,
             0x30 => Self::SensorFrameF32,
             0x31 => Self::SensorFrameF64,
+            0x32 => Self::FlightFrameF32,
+            0x33 => Self::FlightFrameF64,
             0x40 => Self::ActuatorCommandF32,
             0x41 => Self::ActuatorCommandF64,
             0x50 => Self::Telemetry,
             0x51 => Self::Housekeeping,
             0x52 => Self::Event,
+            0x53 => Self::Navigation,
             0x60 => Self::Heartbeat,
             0x7F => Self::Nack,
             _ => return None,
@@ -110,11 +124,14 @@ impl MessageType {
             Self::ModeCommand => MODE_COMMAND_LEN,
             Self::SensorFrameF32 => SENSOR_F32_LEN,
             Self::SensorFrameF64 => SENSOR_F64_LEN,
+            Self::FlightFrameF32 => FLIGHT_F32_LEN,
+            Self::FlightFrameF64 => FLIGHT_F64_LEN,
             Self::ActuatorCommandF32 => ACTUATOR_F32_LEN,
             Self::ActuatorCommandF64 => ACTUATOR_F64_LEN,
             Self::Telemetry => TELEMETRY_LEN,
             Self::Housekeeping => HOUSEKEEPING_LEN,
             Self::Event => EVENT_LEN,
+            Self::Navigation => NAVIGATION_LEN,
             Self::Heartbeat => HEARTBEAT_LEN,
             Self::Nack => NACK_LEN,
         }
@@ -162,6 +179,10 @@ pub const MODE_COMMAND_LEN: usize = 1;
 pub const SENSOR_F32_LEN: usize = SensorFrame::<f32>::LEN;
 /// Payload length of SensorFrameF64.
 pub const SENSOR_F64_LEN: usize = SensorFrame::<f64>::LEN;
+/// Payload length of FlightFrameF32.
+pub const FLIGHT_F32_LEN: usize = FlightFrame::<f32>::LEN;
+/// Payload length of FlightFrameF64.
+pub const FLIGHT_F64_LEN: usize = FlightFrame::<f64>::LEN;
 /// Payload length of ActuatorCommandF32.
 pub const ACTUATOR_F32_LEN: usize = ActuatorCommand::<f32>::LEN;
 /// Payload length of ActuatorCommandF64.
@@ -213,6 +234,10 @@ pub enum Message {
     SensorFrameF32(SensorFrame<f32>),
     /// Sensor frame, f64.
     SensorFrameF64(SensorFrame<f64>),
+    /// Flight sensor frame, f32.
+    FlightFrameF32(FlightFrame<f32>),
+    /// Flight sensor frame, f64.
+    FlightFrameF64(FlightFrame<f64>),
     /// Actuator command, f32.
     ActuatorCommandF32(ActuatorCommand<f32>),
     /// Actuator command, f64.
@@ -223,6 +248,8 @@ pub enum Message {
     Housekeeping(Housekeeping),
     /// One event.
     Event(Event),
+    /// The navigation's estimate.
+    Navigation(Navigation),
     /// Liveness.
     Heartbeat(Heartbeat),
     /// Refusal.
@@ -242,11 +269,14 @@ impl Message {
             Self::ModeCommand(_) => MessageType::ModeCommand,
             Self::SensorFrameF32(_) => MessageType::SensorFrameF32,
             Self::SensorFrameF64(_) => MessageType::SensorFrameF64,
+            Self::FlightFrameF32(_) => MessageType::FlightFrameF32,
+            Self::FlightFrameF64(_) => MessageType::FlightFrameF64,
             Self::ActuatorCommandF32(_) => MessageType::ActuatorCommandF32,
             Self::ActuatorCommandF64(_) => MessageType::ActuatorCommandF64,
             Self::Telemetry(_) => MessageType::Telemetry,
             Self::Housekeeping(_) => MessageType::Housekeeping,
             Self::Event(_) => MessageType::Event,
+            Self::Navigation(_) => MessageType::Navigation,
             Self::Heartbeat(_) => MessageType::Heartbeat,
             Self::Nack(_) => MessageType::Nack,
         }
@@ -302,11 +332,14 @@ impl Message {
             Self::ModeCommand(m) => w.u8(*m as u8),
             Self::SensorFrameF32(s) => s.put(w),
             Self::SensorFrameF64(s) => s.put(w),
+            Self::FlightFrameF32(f) => f.put(w),
+            Self::FlightFrameF64(f) => f.put(w),
             Self::ActuatorCommandF32(a) => a.put(w),
             Self::ActuatorCommandF64(a) => a.put(w),
             Self::Telemetry(t) => t.put(w),
             Self::Housekeeping(h) => h.put(w),
             Self::Event(e) => e.put(w),
+            Self::Navigation(n) => n.put(w),
             Self::Heartbeat(h) => {
                 w.u32(h.uptime_ms)?;
                 w.u32(h.frames_ok)?;
@@ -398,6 +431,12 @@ impl Message {
             MessageType::SensorFrameF64 => {
                 Self::SensorFrameF64(SensorFrame::get(r).map_err(bad_len)?)
             }
+            MessageType::FlightFrameF32 => {
+                Self::FlightFrameF32(FlightFrame::get(r).map_err(bad_len)?.ok_or(invalid)?)
+            }
+            MessageType::FlightFrameF64 => {
+                Self::FlightFrameF64(FlightFrame::get(r).map_err(bad_len)?.ok_or(invalid)?)
+            }
             MessageType::ActuatorCommandF32 => {
                 Self::ActuatorCommandF32(ActuatorCommand::get(r).map_err(bad_len)?)
             }
@@ -409,6 +448,9 @@ impl Message {
                 Self::Housekeeping(Housekeeping::get(r).map_err(bad_len)?.ok_or(invalid)?)
             }
             MessageType::Event => Self::Event(Event::get(r).map_err(bad_len)?.ok_or(invalid)?),
+            MessageType::Navigation => {
+                Self::Navigation(Navigation::get(r).map_err(bad_len)?.ok_or(invalid)?)
+            }
             MessageType::Heartbeat => Self::Heartbeat(Heartbeat {
                 uptime_ms: r.u32().map_err(bad_len)?,
                 frames_ok: r.u32().map_err(bad_len)?,

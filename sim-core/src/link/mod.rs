@@ -428,6 +428,11 @@ fn connect<T: Transport>(
     faults: inject::Faults,
     scenario: &Scenario,
 ) -> Result<HostLink<T>, LinkError> {
+    // The flight suite's navigation tuning goes up with the rest of the configuration.
+    let mut config = scenario.controller;
+    if scenario.flight.enabled {
+        config.nav = scenario.flight.nav_config(config.dt);
+    }
     let mut link = HostLink::new(
         name,
         transport,
@@ -435,7 +440,7 @@ fn connect<T: Transport>(
         options.paced,
         Injector::new(faults),
         options.record.as_deref(),
-        scenario.controller,
+        config,
     )?;
     link.setup()?;
     Ok(link)

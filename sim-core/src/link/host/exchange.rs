@@ -5,25 +5,47 @@
 use super::*;
 use crate::error::LinkError;
 
+/// The sensor frames' types, whose refusals end a step's attempts.
+const SENSOR_TYPES: [u8; 4] = [
+    MessageType::SensorFrameF32 as u8,
+    MessageType::SensorFrameF64 as u8,
+    MessageType::FlightFrameF32 as u8,
+    MessageType::FlightFrameF64 as u8,
+];
+
+/// The navigation's telemetry as the wire carries it (NaN where it carries nothing: the
+/// trackers' steady-state deviations; the gate counters are in the housekeeping's flags).
+fn nav_telemetry_of(n: &hil_protocol::Navigation) -> NavTelemetry<f64> {
+    let f = f64::from;
+    NavTelemetry {
+        attitude: n.attitude.map(f),
+        gyro_bias: f(n.gyro_bias),
+        attitude_std: n.attitude_std.map(f),
+        joints: n.joints.map(f),
+        joint_rates: n.joint_rates.map(f),
+        joint_std: [f64::NAN; 2],
+        velocity: n.velocity.map(f),
+        offsets: n.offsets.map(f),
+        offset_std: n.offset_std.map(f),
+        flags: controller::nav::NavFlags(u32::from(n.flags)),
+        refused: [0; 4],
+    }
+}
+
 impl<T: Transport> HostLink<T> {
     /// Whether the node refused a sensor frame since the last [`Self::sensor_refusal`].
     fn sensor_refused(&self) -> bool {
-        self.setup_msgs.iter().any(|(_, m)| {
-            matches!(m, Message::Nack(n) if n.ref_type == MessageType::SensorFrameF32 as u8
-                || n.ref_type == MessageType::SensorFrameF64 as u8)
-        })
+        self.setup_msgs
+            .iter()
+            .any(|(_, m)| matches!(m, Message::Nack(n) if SENSOR_TYPES.contains(&n.ref_type)))
     }
 
     /// Takes the node's refusals of sensor frames (PROTOCOL.md §7.4) out of the answers
     /// kept for the setup, and says why the last one was refused.
     fn sensor_refusal(&mut self) -> Option<String> {
-        let sensor = [
-            MessageType::SensorFrameF32 as u8,
-            MessageType::SensorFrameF64 as u8,
-        ];
         let mut last = None;
         self.setup_msgs.retain(|(_, m)| match m {
-            Message::Nack(n) if sensor.contains(&n.ref_type) => {
+            Message::Nack(n) if SENSOR_TYPES.contains(&n.ref_type) => {
                 last = Some(n.reason);
                 false
             }
@@ -57,6 +79,29 @@ impl<T: Transport> HostLink<T> {
                 q: s.q.map(|v| v as f32),
                 qd: s.qd.map(|v| v as f32),
                 fe: s.fe as f32,
+            }),
+        }
+    }
+
+    fn flight_message(&self, k: u32, m: &Measurements<f64>) -> Message {
+        match self.settings.wire {
+            Wire::F64 => Message::FlightFrameF64(FlightFrame {
+                k,
+                gyro: m.gyro,
+                star: m.star,
+                encoders: m.encoders,
+                camera: m.camera,
+                fe: m.fe,
+                fresh: m.fresh.0,
+            }),
+            Wire::F32 => Message::FlightFrameF32(FlightFrame {
+                k,
+                gyro: m.gyro as f32,
+                star: m.star as f32,
+                encoders: m.encoders.map(|v| v as f32),
+                camera: m.camera.map(|v| v as f32),
+                fe: m.fe as f32,
+                fresh: m.fresh.0,
             }),
         }
     }
@@ -279,15 +324,37 @@ impl<T: Transport> Endpoint for HostLink<T> {
 
     fn exchange(&mut self, k: u64, sensors: &Sensors<f64>) -> Result<Reply, LinkError> {
         let kw = u32::try_from(k).map_err(|_| LinkError::StepIndex(k))?;
-        self.last_k = k;
-        self.injector.set_time(sensors.t);
-        self.transport.advance((sensors.t * 1e6).round() as u64);
-        inc(&mut self.stats.steps);
         let msg = self.sensor_message(kw, sensors);
+        self.step(k, sensors.t, &msg)
+    }
+
+    fn exchange_flight(&mut self, k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        let kw = u32::try_from(k).map_err(|_| LinkError::StepIndex(k))?;
+        let msg = self.flight_message(kw, m);
+        self.step(k, m.t, &msg)
+    }
+
+    fn navigation(&self) -> Option<NavTelemetry<f64>> {
+        self.navigation.map(|n| nav_telemetry_of(&n))
+    }
+
+    fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        self.configure_nav(nav)
+    }
+}
+
+impl<T: Transport> HostLink<T> {
+    /// One control step at time `t` with the sensor frame `msg` (full state or flight).
+    fn step(&mut self, k: u64, t: f64, msg: &Message) -> Result<Reply, LinkError> {
+        let kw = u32::try_from(k).map_err(|_| LinkError::StepIndex(k))?;
+        self.last_k = k;
+        self.injector.set_time(t);
+        self.transport.advance((t * 1e6).round() as u64);
+        inc(&mut self.stats.steps);
         let fresh = if self.paced {
-            self.paced_step(k, &msg)?
+            self.paced_step(k, msg)?
         } else {
-            self.lockstep(kw, &msg)?
+            self.lockstep(kw, msg)?
         };
         if fresh {
             inc(&mut self.stats.answered);
@@ -316,7 +383,7 @@ impl<T: Transport> Endpoint for HostLink<T> {
                 eprintln!(
                     "link {}: no answer for step {k} (t = {:.3} s): link loss, {}{}",
                     self.name,
-                    sensors.t,
+                    t,
                     if self.paced {
                         "holding the last command"
                     } else {
@@ -347,7 +414,7 @@ impl<T: Transport> Endpoint for HostLink<T> {
                 }
             }
         }
-        let out = self.output(sensors.t, fresh);
+        let out = self.output(t, fresh);
         if k + 1 >= self.settings.steps {
             self.finish()?;
         }

@@ -13,13 +13,15 @@ use std::time::{Duration, Instant};
 
 use controller::config_keys;
 use controller::mission::{reference, Stage};
-use controller::{Config, Faults, Mode, Output, Sensors, Status, Telemetry};
+use controller::{
+    Config, Faults, Measurements, Mode, NavConfig, NavTelemetry, Output, Sensors, Status, Telemetry,
+};
 use controller_node::node_keys;
 use hil_protocol::capture::{Direction, FileHeader, Record, MAX_RECORD_DATA};
 use hil_protocol::message::{capability, status_flags, CONFIG_BATCH_MAX};
 use hil_protocol::{
     ActuatorCommand, ConfigCommit, ConfigEntry, ConfigSetBatch, Counters, Decoder, Encoder,
-    Heartbeat, Hello, Message, MessageType, NackReason, Role, SensorFrame, WireFloat,
+    FlightFrame, Heartbeat, Hello, Message, MessageType, NackReason, Role, SensorFrame, WireFloat,
     MAX_WIRE_FRAME_LEN, PROTOCOL_VERSION,
 };
 
@@ -68,6 +70,8 @@ pub struct Stats {
     pub heartbeats_received: u64,
     /// Housekeeping frames received.
     pub housekeeping_received: u64,
+    /// Navigation frames received (the estimate of a flight step).
+    pub navigation_received: u64,
     /// Event frames received.
     pub events_received: u64,
     /// Events received but not kept (the host's buffer full between two steps).
@@ -214,6 +218,8 @@ pub struct HostLink<T: Transport> {
     telemetry: Option<hil_protocol::Telemetry>,
     /// The last housekeeping record received.
     housekeeping: Option<hil_protocol::Housekeeping>,
+    /// The navigation's last estimate received.
+    navigation: Option<hil_protocol::Navigation>,
     /// Events received, not yet taken by the closed loop (bounded: [`EVENT_BACKLOG`]).
     events: Vec<controller::Event<f64>>,
     setup_msgs: Vec<(u16, Message)>,
@@ -273,6 +279,7 @@ impl<T: Transport> HostLink<T> {
             node_heartbeat: None,
             node_rejected: 0,
             housekeeping: None,
+            navigation: None,
             events: Vec::new(),
             step_costs: Vec::new(),
             loss_signal: false,
@@ -396,6 +403,12 @@ impl<T: Transport> HostLink<T> {
             Message::Housekeeping(h) => {
                 inc(&mut self.stats.housekeeping_received);
                 self.housekeeping = Some(h);
+            }
+            Message::Navigation(n) => {
+                inc(&mut self.stats.navigation_received);
+                if self.navigation.is_none_or(|old| n.k >= old.k) {
+                    self.navigation = Some(n);
+                }
             }
             Message::Event(e) => {
                 inc(&mut self.stats.events_received);

@@ -151,6 +151,33 @@ impl<T: Transport> HostLink<T> {
         })
     }
 
+    /// Tunes the node's navigation: the `nav.*` keys that differ from what was uploaded,
+    /// staged and committed (nothing is sent when none differs).
+    pub(super) fn configure_nav(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        let mut cfg = self.config;
+        cfg.nav = *nav;
+        let cfg = cfg.validated()?;
+        let mut changed = Vec::new();
+        for &key in config_keys::KEYS.iter() {
+            let value = config_keys::get(&cfg, key)
+                .ok_or(LinkError::Invariant("a key of the table has no value"))?;
+            let before = config_keys::get(&self.config, key);
+            if before.map(f64::to_bits) != Some(value.to_bits()) {
+                changed.push(ConfigEntry { key, value });
+            }
+        }
+        if changed.is_empty() {
+            return Ok(());
+        }
+        let batches: Vec<Vec<ConfigEntry>> = changed
+            .chunks(CONFIG_BATCH_MAX)
+            .map(<[ConfigEntry]>::to_vec)
+            .collect();
+        self.upload(&batches)?;
+        self.config = cfg;
+        Ok(())
+    }
+
     fn unexpected(&self, request: &'static str) -> LinkError {
         LinkError::Unexpected {
             link: self.name.clone(),
