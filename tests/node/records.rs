@@ -109,3 +109,52 @@ fn records_follow_every_step_without_a_line_rate() {
         "{m:?}"
     );
 }
+
+#[test]
+fn the_navigation_estimate_follows_flight_steps_within_the_line_budget() {
+    use controller::Fresh;
+    use hil_protocol::budget::{line_len, BYTES_PER_STEP};
+    use hil_protocol::FlightFrame;
+    // The UART configuration: f32 frames, telemetry every 4 steps.
+    let mut h = Host::new(NodeConfig {
+        telemetry_every: 4,
+        ..quiet()
+    });
+    h.session();
+    let mut navigation = Vec::new();
+    for k in 0..40u32 {
+        let s = sensors(k);
+        let frame = Message::FlightFrameF32(FlightFrame {
+            k,
+            gyro: s.qd[2] as f32,
+            star: s.q[2] as f32,
+            encoders: core::array::from_fn(|j| s.q[3 + j] as f32),
+            camera: [0.0; 3],
+            fe: 0.0,
+            // A star sample every 10 steps; no camera.
+            fresh: (Fresh::ALL.0 & !Fresh::CAMERA.0 & !Fresh::STAR.0)
+                | if k % 10 == 0 { Fresh::STAR.0 } else { 0 },
+        });
+        let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
+        let n = h.enc.encode(&frame, &mut buf).unwrap();
+        let m = h.raw_all(&buf[..n]);
+        assert!(
+            matches!(m.first(), Some(Message::ActuatorCommandF32(a)) if a.k == k),
+            "{m:?}"
+        );
+        let line: usize = m.iter().map(|x| line_len(x.payload_len())).sum();
+        assert!(line <= BYTES_PER_STEP, "step {k}: {line} B: {m:?}");
+        for x in &m {
+            if let Message::Navigation(n) = x {
+                assert_eq!(n.k, k, "the estimate of the step it goes out with");
+                assert!(n.joints.iter().all(|v| v.is_finite()), "{n:?}");
+                navigation.push(k);
+            }
+        }
+    }
+    // After each telemetry step (k = 0, 4, ..., 36), the next step carries the estimate:
+    // the answer and the telemetry leave no room for it in the same step.
+    let expected: Vec<u32> = (0..10).map(|i| 4 * i + 1).collect();
+    assert_eq!(navigation, expected);
+    assert_eq!(h.node.counters().navigation_sent, 10);
+}

@@ -162,25 +162,42 @@ impl<T: Transport> HostLink<T> {
         if !self.have(k) {
             return Ok(false);
         }
-        // The telemetry of this step follows its command.
+        // The telemetry of this step follows its command; after a flight frame, the
+        // navigation's estimate follows it in the same step when the line has no rate to
+        // keep (telemetry every step; on a UART it comes with a later step's answer).
         if self.telemetry_due(k) {
-            let until = Instant::now() + self.settings.telemetry_wait;
-            self.loss_signal = false;
-            while self.telemetry.is_none_or(|t| t.k != k) {
-                let now = Instant::now();
-                if now >= until || std::mem::take(&mut self.loss_signal) {
-                    break;
-                }
-                self.pump((until - now).min(Duration::from_millis(1)))?;
-                if !self.transport.asynchronous() {
-                    break;
-                }
-            }
-            if self.telemetry.is_none_or(|t| t.k != k) {
+            if !self.await_record(|l| l.telemetry.is_some_and(|t| t.k == k))? {
                 inc(&mut self.stats.telemetry_missing);
+            }
+            let flight = matches!(
+                msg,
+                Message::FlightFrameF32(_) | Message::FlightFrameF64(_)
+            );
+            if flight
+                && self.settings.telemetry_every == 1
+                && !self.await_record(|l| l.navigation.is_some_and(|n| n.k == k))?
+            {
+                inc(&mut self.stats.navigation_missing);
             }
         }
         Ok(true)
+    }
+
+    /// Pumps until `arrived` or the telemetry wait is over (or a loss is signalled).
+    fn await_record(&mut self, arrived: impl Fn(&Self) -> bool) -> Result<bool, LinkError> {
+        let until = Instant::now() + self.settings.telemetry_wait;
+        self.loss_signal = false;
+        while !arrived(self) {
+            let now = Instant::now();
+            if now >= until || std::mem::take(&mut self.loss_signal) {
+                break;
+            }
+            self.pump((until - now).min(Duration::from_millis(1)))?;
+            if !self.transport.asynchronous() {
+                break;
+            }
+        }
+        Ok(arrived(self))
     }
 
     fn paced_step(&mut self, k: u64, msg: &Message) -> Result<bool, LinkError> {

@@ -72,6 +72,9 @@ pub struct Stats {
     pub housekeeping_received: u64,
     /// Navigation frames received (the estimate of a flight step).
     pub navigation_received: u64,
+    /// Flight steps whose estimate was due in the same step (telemetry every step) but
+    /// missing (held).
+    pub navigation_missing: u64,
     /// Event frames received.
     pub events_received: u64,
     /// Events received but not kept (the host's buffer full between two steps).

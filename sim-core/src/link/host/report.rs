@@ -47,8 +47,12 @@ impl<T: Transport> HostLink<T> {
             s.nacks
         );
         r += &format!(
-            "  controller records: {} housekeeping, {} events received ({} not kept)\n",
-            s.housekeeping_received, s.events_received, s.events_lost
+            "  controller records: {} housekeeping, {} events received ({} not kept), {} navigation estimates ({} missing)\n",
+            s.housekeeping_received,
+            s.events_received,
+            s.events_lost,
+            s.navigation_received,
+            s.navigation_missing
         );
         match &self.node_heartbeat {
             Some(h) => {
