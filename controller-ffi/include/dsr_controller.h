@@ -1068,5 +1068,34 @@ const struct dsr_build_identity *dsr_build_info(void);
 #define DSR_KEY_SQUEEZE_SETPOINT_2 0x0D03u  // squeeze.setpoint[2]
 #define DSR_KEY_SQUEEZE_BAND_0 0x0D04u  // squeeze.band[0]
 #define DSR_KEY_SQUEEZE_BAND_1 0x0D05u  // squeeze.band[1]
+#define DSR_KEY_NAV_GYRO_ARW 0x0E00u  // nav.gyro_arw
+#define DSR_KEY_NAV_GYRO_RRW 0x0E01u  // nav.gyro_rrw
+#define DSR_KEY_NAV_GYRO_BIAS_SIGMA 0x0E02u  // nav.gyro_bias_sigma
+#define DSR_KEY_NAV_GYRO_RANGE 0x0E03u  // nav.gyro_range
+#define DSR_KEY_NAV_GYRO_FROZEN_STEPS 0x0E04u  // nav.gyro_frozen_steps
+#define DSR_KEY_NAV_STAR_NOISE 0x0E05u  // nav.star_noise
+#define DSR_KEY_NAV_STAR_LATENCY 0x0E06u  // nav.star_latency
+#define DSR_KEY_NAV_STAR_GATE 0x0E07u  // nav.star_gate
+#define DSR_KEY_NAV_STAR_STALE_STEPS 0x0E08u  // nav.star_stale_steps
+#define DSR_KEY_NAV_STAR_REACQUIRE 0x0E09u  // nav.star_reacquire
+#define DSR_KEY_NAV_ENCODER_NOISE 0x0E0Au  // nav.encoder_noise
+#define DSR_KEY_NAV_MODEL_ACCEL_NOISE 0x0E0Bu  // nav.model_accel_noise
+#define DSR_KEY_NAV_MODEL_ACCEL_FRACTION 0x0E0Cu  // nav.model_accel_fraction
+#define DSR_KEY_NAV_ACTUATOR_BANDWIDTH 0x0E0Du  // nav.actuator_bandwidth
+#define DSR_KEY_NAV_MODEL_ACCEL_MEMORY 0x0E0Eu  // nav.model_accel_memory
+#define DSR_KEY_NAV_FREE_ACCEL_NOISE 0x0E0Fu  // nav.free_accel_noise
+#define DSR_KEY_NAV_ENCODER_GATE 0x0E10u  // nav.encoder_gate
+#define DSR_KEY_NAV_ENCODER_STALE_STEPS 0x0E11u  // nav.encoder_stale_steps
+#define DSR_KEY_NAV_ENCODER_FROZEN_ANGLE 0x0E12u  // nav.encoder_frozen_angle
+#define DSR_KEY_NAV_ENCODER_REACQUIRE 0x0E13u  // nav.encoder_reacquire
+#define DSR_KEY_NAV_OFFSETS 0x0E14u  // nav.offsets
+#define DSR_KEY_NAV_OFFSET_SIGMA 0x0E15u  // nav.offset_sigma
+#define DSR_KEY_NAV_OFFSET_WALK 0x0E16u  // nav.offset_walk
+#define DSR_KEY_NAV_CLOSURE_NOISE_0 0x0E17u  // nav.closure_noise[0]
+#define DSR_KEY_NAV_CLOSURE_NOISE_1 0x0E18u  // nav.closure_noise[1]
+#define DSR_KEY_NAV_OFFSET_GATE 0x0E19u  // nav.offset_gate
+#define DSR_KEY_NAV_CAMERA_NOISE_0 0x0E1Au  // nav.camera_noise[0]
+#define DSR_KEY_NAV_CAMERA_NOISE_1 0x0E1Bu  // nav.camera_noise[1]
+#define DSR_KEY_NAV_CAMERA_LATENCY 0x0E1Cu  // nav.camera_latency
 
 #endif  /* DSR_CONTROLLER_H */

@@ -7,8 +7,8 @@ use hil_protocol::message::{status_flags, ACTUATOR_F32_LEN, ACTUATOR_F64_LEN, TE
 use hil_protocol::{ActuatorCommand, Header, Message, NackReason, SensorFrame};
 
 use controller::controller::{Mode, Output, Sensors};
-use controller::nav::{Fresh, Measurements};
 use controller::faults::Faults;
+use controller::nav::{Fresh, Measurements};
 use controller::real::Real;
 
 use crate::counters::inc;

@@ -43,7 +43,7 @@ pub use frame::{
     PROTOCOL_VERSION,
 };
 pub use message::{
-    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, FlightFrame, Heartbeat,
-    Hello, Housekeeping, Message, Navigation, MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry,
-    WireFloat, MAX_PAYLOAD_LEN,
+    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, FlightFrame,
+    Heartbeat, Hello, Housekeeping, Message, MessageType, Mode, Nack, NackReason, Navigation, Role,
+    SensorFrame, Telemetry, WireFloat, MAX_PAYLOAD_LEN,
 };

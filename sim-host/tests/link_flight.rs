@@ -54,11 +54,25 @@ fn the_flight_suite_over_the_pipe_flies_the_in_process_mission_bit_for_bit() {
         let (na, nb) = (a.nav.unwrap(), b.nav.unwrap());
         let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * (1.0 + y.abs());
         for j in 0..6 {
-            assert!(close(na.estimate.joints[j], nb.estimate.joints[j], 1e-6), "t = {} j {j}: {} vs {}", a.t, na.estimate.joints[j], nb.estimate.joints[j]);
+            assert!(
+                close(na.estimate.joints[j], nb.estimate.joints[j], 1e-6),
+                "t = {} j {j}: {} vs {}",
+                a.t,
+                na.estimate.joints[j],
+                nb.estimate.joints[j]
+            );
             assert!(close(na.estimate.offsets[j], nb.estimate.offsets[j], 1e-6));
-            assert!(close(na.estimate.offset_std[j], nb.estimate.offset_std[j], 1e-6));
+            assert!(close(
+                na.estimate.offset_std[j],
+                nb.estimate.offset_std[j],
+                1e-6
+            ));
         }
-        assert!(close(na.estimate.attitude[0], nb.estimate.attitude[0], 1e-6));
+        assert!(close(
+            na.estimate.attitude[0],
+            nb.estimate.attitude[0],
+            1e-6
+        ));
         assert!(close(na.estimate.gyro_bias, nb.estimate.gyro_bias, 1e-6));
         assert_eq!(na.estimate.flags, nb.estimate.flags, "t = {}", a.t);
         // What the wire does not carry is not invented.
@@ -72,6 +86,10 @@ fn the_flight_suite_over_the_pipe_flies_the_in_process_mission_bit_for_bit() {
     // Judged on the plant's truth: every claim, as in process.
     let summary = summarize(&scenario, "pipe", &got);
     let reference_summary = summarize(&scenario, "ppc", &expected);
-    assert!(reference_summary.all_pass(), "{}", reference_summary.table());
+    assert!(
+        reference_summary.all_pass(),
+        "{}",
+        reference_summary.table()
+    );
     assert!(summary.all_pass(), "{}", summary.table());
 }

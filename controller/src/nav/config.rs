@@ -150,12 +150,18 @@ impl<T: Real> NavConfig<T> {
             (self.star_gate, key_name!("nav.star_gate")),
             (self.encoder_noise, key_name!("nav.encoder_noise")),
             (self.model_accel_noise, key_name!("nav.model_accel_noise")),
-            (self.model_accel_fraction, key_name!("nav.model_accel_fraction")),
+            (
+                self.model_accel_fraction,
+                key_name!("nav.model_accel_fraction"),
+            ),
             (self.model_accel_memory, key_name!("nav.model_accel_memory")),
             (self.actuator_bandwidth, key_name!("nav.actuator_bandwidth")),
             (self.free_accel_noise, key_name!("nav.free_accel_noise")),
             (self.encoder_gate, key_name!("nav.encoder_gate")),
-            (self.encoder_frozen_angle, key_name!("nav.encoder_frozen_angle")),
+            (
+                self.encoder_frozen_angle,
+                key_name!("nav.encoder_frozen_angle"),
+            ),
             (self.offset_sigma, key_name!("nav.offset_sigma")),
             (self.offset_walk, key_name!("nav.offset_walk")),
             (self.closure_noise[0], key_name!("nav.closure_noise[0]")),
@@ -171,7 +177,10 @@ impl<T: Real> NavConfig<T> {
         let reason = match self.validated() {
             Ok(_) => return Ok(()),
             Err(NavConfigError::Invalid(name)) => {
-                let finite = self.reals().iter().all(|(v, n)| *n != name || v.is_finite());
+                let finite = self
+                    .reals()
+                    .iter()
+                    .all(|(v, n)| *n != name || v.is_finite());
                 let r = if finite {
                     ConfigErrorReason::Negative
                 } else {
@@ -181,7 +190,9 @@ impl<T: Real> NavConfig<T> {
             }
             Err(NavConfigError::Latency(name)) => (name, ConfigErrorReason::OutOfRange),
             // Not raised by `validated`.
-            Err(NavConfigError::Busy) => (key_name!("nav.offsets"), ConfigErrorReason::Inconsistent),
+            Err(NavConfigError::Busy) => {
+                (key_name!("nav.offsets"), ConfigErrorReason::Inconsistent)
+            }
         };
         Err(ConfigError {
             field: reason.0,

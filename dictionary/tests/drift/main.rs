@@ -12,8 +12,9 @@ use controller_node::NodeConfig;
 use dsr_dictionary::{Dictionary, Range};
 use hil_protocol::message::status_flags;
 use hil_protocol::{
-    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, Heartbeat, Hello,
-    Housekeeping, Message, MessageType, Mode, Nack, NackReason, Role, SensorFrame, Telemetry,
+    ActuatorCommand, ConfigAck, ConfigCommit, ConfigEntry, ConfigSetBatch, Event, FlightFrame,
+    Heartbeat, Hello, Housekeeping, Message, MessageType, Mode, Nack, NackReason, Navigation, Role,
+    SensorFrame, Telemetry,
 };
 
 mod codes;
@@ -70,8 +71,8 @@ fn icd_tables_are_the_dictionarys() {
     );
 }
 
-/// A field with a `range` is one the decoder validates: every byte value outside it is
-/// `InvalidField`, every one inside decodes.
+/// A field with a `range` is one the decoder validates: every value of the field outside
+/// it is `InvalidField`, every one inside decodes (byte fields, and the u16 bit sets).
 #[test]
 fn field_ranges_are_what_the_decoder_accepts() {
     let d = dict();
@@ -82,11 +83,15 @@ fn field_ranges_are_what_the_decoder_accepts() {
         let mut payload = [0u8; hil_protocol::MAX_PAYLOAD_LEN];
         let len = msg.encode_payload(&mut payload).expect("encodes");
         for f in def.fields.iter().filter(|f| f.range.is_some()) {
-            assert_eq!(f.ty, "u8", "{}.{}: ranges on byte fields", def.name, f.name);
+            let max: u32 = match f.ty.as_str() {
+                "u8" => 0xFF,
+                "u16" => 0xFFFF,
+                other => panic!("{}.{}: a range on a {other} field", def.name, f.name),
+            };
             let range = Range::parse(f.range.as_deref().unwrap_or_default()).expect("range");
-            for v in 0..=u8::MAX {
+            for v in 0..=max {
                 let mut p = payload;
-                p[f.offset] = v;
+                p[f.offset..f.offset + f.size].copy_from_slice(&v.to_le_bytes()[..f.size]);
                 let r = Message::decode_payload(ty, &p[..len]);
                 let invalid = matches!(r, Err(hil_protocol::DecodeError::InvalidField { .. }));
                 assert_eq!(
@@ -100,6 +105,7 @@ fn field_ranges_are_what_the_decoder_accepts() {
             }
         }
     }
-    // role (Hello, HelloAck), mode, reason; Housekeeping's mode and stage, Event's severity.
-    assert_eq!(checked, 7 * 256);
+    // role (Hello, HelloAck), mode, reason; Housekeeping's mode and stage, Event's severity;
+    // the flight frames' `fresh` and the navigation's `flags`.
+    assert_eq!(checked, 7 * 256 + 3 * 65_536);
 }

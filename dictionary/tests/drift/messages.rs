@@ -48,6 +48,16 @@ pub(super) fn samples() -> Vec<(Message, Vec<(String, f64)>)> {
     let q: [f64; 9] = core::array::from_fn(|i| 0.5 + i as f64);
     let qd: [f64; 9] = core::array::from_fn(|i| -0.25 - i as f64);
     let sensor_vals = [n("k", 1000.0), arr("q", &q), arr("qd", &qd), n("fe", 12.5)].concat();
+    let flight_vals = [
+        n("k", 2000.0),
+        n("gyro", 0.25),
+        n("star", -0.5),
+        arr("encoders", &[1.0, 2.0, 3.0, -1.0, -2.0, -3.0]),
+        arr("camera", &[0.125, 0.375, -0.0625]),
+        n("fe", 30.5),
+        n("fresh", f64::from(0x03F5u16)),
+    ]
+    .concat();
     let tau: [f64; 7] = core::array::from_fn(|i| i as f64 - 3.5);
     let act_vals = [
         n("k", 77.0),
@@ -155,6 +165,30 @@ pub(super) fn samples() -> Vec<(Message, Vec<(String, f64)>)> {
             sensor_vals,
         ),
         (
+            Message::FlightFrameF32(FlightFrame {
+                k: 2000,
+                gyro: 0.25,
+                star: -0.5,
+                encoders: [1.0, 2.0, 3.0, -1.0, -2.0, -3.0],
+                camera: [0.125, 0.375, -0.0625],
+                fe: 30.5,
+                fresh: 0x03F5,
+            }),
+            flight_vals.clone(),
+        ),
+        (
+            Message::FlightFrameF64(FlightFrame {
+                k: 2000,
+                gyro: 0.25,
+                star: -0.5,
+                encoders: [1.0, 2.0, 3.0, -1.0, -2.0, -3.0],
+                camera: [0.125, 0.375, -0.0625],
+                fe: 30.5,
+                fresh: 0x03F5,
+            }),
+            flight_vals,
+        ),
+        (
             Message::ActuatorCommandF32(ActuatorCommand {
                 k: 77,
                 tau: tau.map(|x| x as f32),
@@ -221,6 +255,42 @@ pub(super) fn samples() -> Vec<(Message, Vec<(String, f64)>)> {
                 n("plan_stiffness", 999.0),
                 n("gyro_bias", 0.125),
                 n("attitude_std", 0.0625),
+            ]
+            .concat(),
+        ),
+        (
+            Message::Navigation(Navigation {
+                k: 4000,
+                flags: 0x2001,
+                attitude: [0.5, -0.25],
+                gyro_bias: 1e-4,
+                attitude_std: [2e-5, 3e-6],
+                joints: [1.5, 1.0, 0.5, -1.5, -1.0, -0.5],
+                joint_rates: [0.01, 0.02, 0.03, -0.01, -0.02, -0.03],
+                velocity: [0.001, -0.002],
+                offsets: [1e-4, -1e-4, 2e-4, -2e-4, 3e-4, -3e-4],
+                offset_std: [1e-5, 2e-5, 3e-5, 4e-5, 5e-5, 6e-5],
+            }),
+            [
+                n("k", 4000.0),
+                n("flags", 8193.0),
+                arr("attitude", &[0.5, -0.25]),
+                n("gyro_bias", f64::from(1e-4f32)),
+                arr("attitude_std", &[f64::from(2e-5f32), f64::from(3e-6f32)]),
+                arr("joints", &[1.5, 1.0, 0.5, -1.5, -1.0, -0.5]),
+                arr(
+                    "joint_rates",
+                    &[0.01f32, 0.02, 0.03, -0.01, -0.02, -0.03].map(f64::from),
+                ),
+                arr("velocity", &[0.001f32, -0.002].map(f64::from)),
+                arr(
+                    "offsets",
+                    &[1e-4f32, -1e-4, 2e-4, -2e-4, 3e-4, -3e-4].map(f64::from),
+                ),
+                arr(
+                    "offset_std",
+                    &[1e-5f32, 2e-5, 3e-5, 4e-5, 5e-5, 6e-5].map(f64::from),
+                ),
             ]
             .concat(),
         ),

@@ -169,10 +169,7 @@ impl<T: Transport> HostLink<T> {
             if !self.await_record(|l| l.telemetry.is_some_and(|t| t.k == k))? {
                 inc(&mut self.stats.telemetry_missing);
             }
-            let flight = matches!(
-                msg,
-                Message::FlightFrameF32(_) | Message::FlightFrameF64(_)
-            );
+            let flight = matches!(msg, Message::FlightFrameF32(_) | Message::FlightFrameF64(_));
             if flight
                 && self.settings.telemetry_every == 1
                 && !self.await_record(|l| l.navigation.is_some_and(|n| n.k == k))?
