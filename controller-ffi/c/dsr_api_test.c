@@ -304,6 +304,47 @@ int main(void) {
                refused);
     }
 
+    /* The flight sensor suite (1.4): encoders, gyro and star tracker instead of the full
+     * state; the navigation's estimate with its deviations; `fresh` bits checked. Held at
+     * the capture configuration, the estimate is the encoders' reading (no offset known
+     * yet) and the attitude the star tracker's. */
+    {
+        dsr_controller_f64 *n = NULL;
+        dsr_measurements_f64 m;
+        dsr_navigation_f64 nav;
+        uint64_t k;
+        int i, ok = 1;
+        CHECK(dsr_config_init(&cfg) == DSR_OK);
+        /* Beyond the star tracker's delay ring: refused at init, the key named. */
+        CHECK(dsr_config_set(&cfg, DSR_KEY_NAV_STAR_LATENCY, 256.0) == DSR_OK);
+        CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, &n) == DSR_E_INVALID_CONFIG &&
+              !strcmp(err.field, "nav.star_latency"));
+        CHECK(dsr_config_set(&cfg, DSR_KEY_NAV_STAR_LATENCY, 0.0) == DSR_OK);
+        CHECK(dsr_init_f64(storage.bytes, size, &cfg, &err, &n) == DSR_OK);
+        valid_sensors(&s, 0.0);
+        memset(&m, 0, sizeof m);
+        m.star = s.q[2];
+        for (i = 0; i < 6; i++) m.encoders[i] = s.q[3 + i];
+        m.fresh = DSR_FRESH_ALL & ~DSR_FRESH_CAMERA;
+        CHECK(dsr_step_flight_at_f64(n, 0u, NULL, &o) == DSR_E_NULL);
+        m.fresh = 0x0400u;
+        CHECK(dsr_step_flight_at_f64(n, 0u, &m, &o) == DSR_E_OUT_OF_RANGE);
+        m.fresh = DSR_FRESH_ALL & ~DSR_FRESH_CAMERA;
+        for (k = 0u; k < 100u; k++) ok &= dsr_step_flight_at_f64(n, k, &m, &o) == DSR_OK;
+        CHECK(ok && o.mode == DSR_MODE_STANDBY);
+        nav.struct_size = 8;
+        CHECK(dsr_get_navigation_f64(n, &nav) == DSR_E_STRUCT_SIZE);
+        nav.struct_size = sizeof nav;
+        CHECK(dsr_get_navigation_f64(n, &nav) == DSR_OK &&
+              nav.struct_size == DSR_NAVIGATION_F64_V1_SIZE);
+        /* The paper's capture configuration is not closed (its rounded mount angles leave
+         * 1.8 mm): the closure reads part of it as offsets and moves the joints a little;
+         * the closed-loop flight through this function is tests/flight.rs. */
+        for (i = 0; i < 6; i++) ok &= fabs(nav.joints[i] - s.q[3 + i]) < 0.05;
+        CHECK(ok && fabs(nav.attitude[0] - s.q[2]) < 1e-12);
+        CHECK(nav.offset_std[0] > 0.0 && nav.attitude_std[0] > 0.0);
+    }
+
     printf("dsr_api_test: %d checks, %d failed\n", checks, failures);
     return failures ? 1 : 0;
 }

@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 3u
+#define DSR_VERSION_MINOR 4u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 66304u
+#define DSR_VERSION 66560u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
@@ -206,6 +206,30 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Size of version 1.3 of [`dsr_housekeeping_f32`]: the smallest `struct_size` accepted.
 #define DSR_HOUSEKEEPING_F32_V1_SIZE 96u
+
+// `fresh` bit: the gyro's rate is a new sample.
+#define DSR_FRESH_GYRO (1u << 0)
+
+// `fresh` bit: the star tracker's attitude is a new sample.
+#define DSR_FRESH_STAR (1u << 1)
+
+// `fresh` bit: the docking camera's pose is a new sample.
+#define DSR_FRESH_CAMERA (1u << 2)
+
+// `fresh` bit: the force sensor's reading is a new sample.
+#define DSR_FRESH_FORCE (1u << 3)
+
+// `fresh` bit of encoder `j` (0..5, `th1..th6`): `DSR_FRESH_ENCODER_0 << j`.
+#define DSR_FRESH_ENCODER_0 (1u << 4)
+
+// Every `fresh` bit; others are refused (`DSR_E_OUT_OF_RANGE`).
+#define DSR_FRESH_ALL 1023u
+
+// Size of version 1.4 of [`dsr_navigation_f64`]: the smallest `struct_size` accepted.
+#define DSR_NAVIGATION_F64_V1_SIZE 288u
+
+// Size of version 1.4 of [`dsr_navigation_f32`]: the smallest `struct_size` accepted.
+#define DSR_NAVIGATION_F32_V1_SIZE 156u
 
 // Bit of `dsr_build_identity.precisions`: the f64 functions (`*_f64`) are built.
 #define DSR_PRECISION_F64 (1u << 0)
@@ -529,6 +553,101 @@ typedef struct dsr_event_f32 {
   // Steps called since init.
   uint64_t step;
 } dsr_event_f32;
+
+// One frame of the flight sensor suite, double precision.
+typedef struct dsr_measurements_f64 {
+  // Rate gyro about the carrier's axis (rad/s).
+  double gyro;
+  // Star tracker: the carrier attitude `th0` when sampled, `nav.star_latency` steps
+  // ago (rad).
+  double star;
+  // Absolute joint encoders `th1..th6` (rad).
+  double encoders[6];
+  // Docking camera: the plug pose `[xBt, yBt, thBt]` in the carrier frame when
+  // sampled, `nav.camera_latency` steps ago (m, m, rad).
+  double camera[3];
+  // Contact force along the insertion axis (N).
+  double fe;
+  // `DSR_FRESH_*` bits: which fields are new samples this step (a field without its
+  // bit is not used).
+  uint32_t fresh;
+  // Zero.
+  uint32_t reserved;
+} dsr_measurements_f64;
+
+// The navigation's estimate, double precision (versioned: `struct_size` first, as
+// `dsr_telemetry_*`).
+typedef struct dsr_navigation_f64 {
+  // In: `sizeof` this struct as the caller compiled it. Out: bytes filled.
+  uint32_t struct_size;
+  // The navigation's flags of the last flight step (docs/CONTROLLER.md, `NavFlags`).
+  uint32_t flags;
+  // Samples refused by a gate since init: star tracker, encoder, closure, camera.
+  uint32_t refused[4];
+  // Estimated `th0` (rad) and its rate (rad/s).
+  double attitude[2];
+  // Estimated gyro bias (rad/s).
+  double gyro_bias;
+  // Standard deviations of `th0` (rad) and the bias (rad/s).
+  double attitude_std[2];
+  // Estimated joint angles `th1..th6`, offsets removed (rad).
+  double joints[6];
+  // Estimated joint rates (rad/s).
+  double joint_rates[6];
+  // Standard deviations of joint 1's angle (rad) and rate (rad/s).
+  double joint_std[2];
+  // Carrier linear velocity in the zero-momentum frame (m/s).
+  double velocity[2];
+  // Estimated encoder offsets (rad).
+  double offsets[6];
+  // Their standard deviations (rad).
+  double offset_std[6];
+} dsr_navigation_f64;
+
+// One frame of the flight sensor suite, single precision (same fields as
+// [`dsr_measurements_f64`]).
+typedef struct dsr_measurements_f32 {
+  // Rate gyro (rad/s).
+  float gyro;
+  // Star tracker attitude (rad).
+  float star;
+  // Joint encoders (rad).
+  float encoders[6];
+  // Docking camera pose (m, m, rad).
+  float camera[3];
+  // Contact force (N).
+  float fe;
+  // `DSR_FRESH_*` bits.
+  uint32_t fresh;
+} dsr_measurements_f32;
+
+// The navigation's estimate, single precision (same fields as [`dsr_navigation_f64`]).
+typedef struct dsr_navigation_f32 {
+  // In: `sizeof` as compiled. Out: bytes filled.
+  uint32_t struct_size;
+  // Flags.
+  uint32_t flags;
+  // Refused samples.
+  uint32_t refused[4];
+  // `th0`, rate.
+  float attitude[2];
+  // Gyro bias.
+  float gyro_bias;
+  // Their deviations.
+  float attitude_std[2];
+  // Joint angles.
+  float joints[6];
+  // Joint rates.
+  float joint_rates[6];
+  // Joint 1's deviations.
+  float joint_std[2];
+  // Carrier velocity.
+  float velocity[2];
+  // Encoder offsets.
+  float offsets[6];
+  // Their deviations.
+  float offset_std[6];
+} dsr_navigation_f32;
 
 // Settings of the protocol node around the controller (`controller_node::NodeConfig`).
 typedef struct dsr_node_config {
@@ -854,6 +973,42 @@ dsr_status dsr_get_housekeeping_f32(struct dsr_controller_f32 *c, struct dsr_hou
 // # Safety
 // As `dsr_pop_event_f64`.
 dsr_status dsr_pop_event_f32(struct dsr_controller_f32 *c, struct dsr_event_f32 *out);
+
+// One control step at step count `k` on the flight sensor suite (since 1.4): the
+// navigation propagates its model over the step with the torques it commanded, corrects
+// it with the fresh samples of `m` and estimates the state the laws act on. Time and its
+// checks as `dsr_step_at_f64`; status and `out` as `dsr_step_f64` (a `fresh` bit outside
+// `DSR_FRESH_ALL`: `DSR_E_OUT_OF_RANGE`, `out` untouched). A non-finite sample with its
+// `fresh` bit set is flagged by the navigation and not used.
+//
+// # Safety
+// As `dsr_step_f64`; `m` null or readable.
+dsr_status dsr_step_flight_at_f64(struct dsr_controller_f64 *c,
+                                  uint64_t k,
+                                  const struct dsr_measurements_f64 *m,
+                                  struct dsr_output_f64 *out);
+
+// The navigation's estimate of the last flight step and its standard deviations.
+// `out->struct_size` must be set, at least `DSR_NAVIGATION_F64_V1_SIZE`.
+//
+// # Safety
+// As `dsr_step_f64` for `c`; `out` null or a writable struct of `out->struct_size` bytes.
+dsr_status dsr_get_navigation_f64(struct dsr_controller_f64 *c, struct dsr_navigation_f64 *out);
+
+// As `dsr_step_flight_at_f64`, single precision.
+//
+// # Safety
+// As `dsr_step_flight_at_f64`.
+dsr_status dsr_step_flight_at_f32(struct dsr_controller_f32 *c,
+                                  uint64_t k,
+                                  const struct dsr_measurements_f32 *m,
+                                  struct dsr_output_f32 *out);
+
+// As `dsr_get_navigation_f64`, single precision (`DSR_NAVIGATION_F32_V1_SIZE`).
+//
+// # Safety
+// As `dsr_get_navigation_f64`.
+dsr_status dsr_get_navigation_f32(struct dsr_controller_f32 *c, struct dsr_navigation_f32 *out);
 
 // Bytes of storage a protocol node needs.
 size_t dsr_node_storage_size_f64(void);

@@ -222,16 +222,20 @@ pub(crate) unsafe fn step<T: Abi>(
         };
         // SAFETY: non-null and aligned (checked), writable per the contract.
         unsafe { core::ptr::write(out, T::output(&o)) };
-        let f = o.status.faults;
-        Ok(if f.contains(Faults::INPUT_NON_FINITE) {
-            DSR_STEP_INPUT_NON_FINITE
-        } else if f.contains(Faults::REFUSING) {
-            DSR_STEP_REFUSED
-        } else {
-            DSR_OK
-        })
+        Ok(step_status(o.status.faults))
     };
     status_of(run())
+}
+
+/// A step's status from its faults: a non-finite input, a refused step, or taken.
+pub(crate) fn step_status(f: Faults) -> dsr_status {
+    if f.contains(Faults::INPUT_NON_FINITE) {
+        DSR_STEP_INPUT_NON_FINITE
+    } else if f.contains(Faults::REFUSING) {
+        DSR_STEP_REFUSED
+    } else {
+        DSR_OK
+    }
 }
 
 /// # Safety

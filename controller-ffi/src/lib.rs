@@ -48,6 +48,9 @@ mod controller;
 /// `dsr_get_housekeeping_*`, `dsr_pop_event_*`: housekeeping and events.
 mod housekeeping;
 
+/// `dsr_step_flight_at_*`, `dsr_get_navigation_*`: the flight sensor suite.
+mod flight;
+
 /// Panic handler (bare metal) and the no-panic proof.
 mod panic;
 
@@ -59,6 +62,7 @@ mod identity;
 
 pub use self::config::*;
 pub use self::controller::*;
+pub use self::flight::*;
 pub use self::housekeeping::*;
 pub use self::identity::*;
 pub use self::node::*;
@@ -73,12 +77,12 @@ pub use self::types::*;
 pub const DSR_VERSION_MAJOR: u32 = 1u32;
 /// Minor version: additions that keep every older caller working (new functions, new
 /// codes, fields appended to a versioned struct).
-pub const DSR_VERSION_MINOR: u32 = 3u32;
+pub const DSR_VERSION_MINOR: u32 = 4u32;
 /// Patch version: fixes without any interface change.
 pub const DSR_VERSION_PATCH: u32 = 0u32;
 /// `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 /// (the linked library) at start-up.
-pub const DSR_VERSION: u32 = 0x0001_0300u32;
+pub const DSR_VERSION: u32 = 0x0001_0400u32;
 
 const _: () = assert!(
     DSR_VERSION == (DSR_VERSION_MAJOR << 16) | (DSR_VERSION_MINOR << 8) | DSR_VERSION_PATCH
