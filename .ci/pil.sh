@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Processor in the loop: the firmware (f64 build) on QEMU's Cortex-M4F, closed over its
-# emulated UART with the host plant, lockstep, for the first SECONDS of the default
-# mission (default 2); then the same in process, and the two traces compared.
+# emulated UART with the host plant, lockstep, for the first SECONDS (default 2) of the
+# default mission (full state, SensorFrame) and of the flight sensor suite's
+# (`flight-nominal.toml`: FlightFrame in, the navigation's estimate back, protocol
+# version 4); each then in process, and the traces compared.
 # Usage: .ci/pil.sh [SECONDS]. Assumes .ci/setup-embedded.sh has run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-2}
 out=target/pil
-mkdir -p "$out/pil" "$out/inproc"
 # Lockstep on an emulator: virtual time runs at QEMU's instruction rate while the host
 # computes, so the flight default watchdog (5 ms) is widened to 1 s for this build.
 (cd firmware && RUSTC_BOOTSTRAP=1 FIRMWARE_WATCHDOG_US=1000000 CARGO_TARGET_DIR=target/pil \
@@ -15,20 +16,32 @@ mkdir -p "$out/pil" "$out/inproc"
 elf=firmware/target/pil/thumbv7em-none-eabihf/release/firmware
 cargo build -q -p sim-host --bin sim-host
 sim=target/debug/sim-host
-"$sim" run --quiet --duration "$secs" --out "$out/pil" --link "qemu:$elf" --record-link "$out/link.cap" \
-  | grep -v '^stage' | tee "$out/pil.txt"
-"$sim" run --quiet --duration "$secs" --out "$out/inproc" > /dev/null
-grep -q "0 answers flagged WATCHDOG" "$out/pil.txt" || { echo "PIL: the watchdog tripped"; exit 1; }
-# Agreement with the in-process run, within the f32 wire's quantization (docs/PERFORMANCE.md):
-# task vector |dX| < 1e-6 (m, rad) and torques |dtau| < 0.5 N m at every step.
-paste -d, "$out/inproc/trace.csv" "$out/pil/trace.csv" | awk -F, '
-  NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) col[$i] = i; next }
-  {
-    for (c = 0; c < 4; c++) { i = col["X" (c + 1)]; d = $i - $(i + n); if (d < 0) d = -d; if (d > dx) dx = d }
-    for (c = 0; c < 7; c++) { i = col["tau" c]; d = $i - $(i + n); if (d < 0) d = -d; if (d > dt) dt = d }
-    rows++
-  }
-  END {
-    printf "PIL vs in-process over %d steps: max |dX| %.3e, max |dtau| %.3e N m\n", rows, dx, dt
-    if (rows < 1000 || dx >= 1e-6 || dt >= 0.5) { print "PIL: disagreement beyond the documented bound"; exit 1 }
-  }'
+
+# pil NAME [RUN OPTIONS...]: the firmware and the in-process controller on the same run.
+pil() {
+  local name=$1
+  shift
+  local dir="$out/$name"
+  mkdir -p "$dir/pil" "$dir/inproc"
+  "$sim" run --quiet --duration "$secs" --out "$dir/pil" --link "qemu:$elf" \
+    --record-link "$dir/link.cap" "$@" | grep -v '^stage' | tee "$dir/pil.txt"
+  "$sim" run --quiet --duration "$secs" --out "$dir/inproc" "$@" > /dev/null
+  grep -q "0 answers flagged WATCHDOG" "$dir/pil.txt" || { echo "PIL $name: the watchdog tripped"; exit 1; }
+  paste -d, "$dir/inproc/trace.csv" "$dir/pil/trace.csv" | awk -F, -v name="$name" '
+    NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) col[$i] = i; next }
+    {
+      for (c = 0; c < 4; c++) { i = col["X" (c + 1)]; d = $i - $(i + n); if (d < 0) d = -d; if (d > dx) dx = d }
+      for (c = 0; c < 7; c++) { i = col["tau" c]; d = $i - $(i + n); if (d < 0) d = -d; if (d > dt) dt = d }
+      rows++
+    }
+    END {
+      printf "PIL %s vs in-process over %d steps: max |dX| %.3e, max |dtau| %.3e N m\n", name, rows, dx, dt
+      if (rows < 1000 || dx >= 1e-6 || dt >= 0.5) { print "PIL: disagreement beyond the documented bound"; exit 1 }
+    }'
+}
+
+pil default
+pil flight --scenario sim-host/scenarios/flight-nominal.toml
+# The navigation's estimate came back over the UART (one frame per telemetry frame).
+grep -Eq "[1-9][0-9]* navigation estimates \(0 missing\)" "$out/flight/pil.txt" \
+  || { echo "PIL flight: no navigation estimate on the wire"; exit 1; }

@@ -114,6 +114,8 @@ macro_rules! c_endpoint {
                 k: u64,
                 m: &controller::Measurements<f64>,
             ) -> Result<Reply, LinkError> {
+                // The f64 struct has a `reserved` word the f32 one does not.
+                #[allow(clippy::needless_update)]
                 let frame = $m {
                     gyro: m.gyro as $t,
                     star: m.star as $t,

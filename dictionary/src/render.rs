@@ -205,9 +205,12 @@ pub fn blocks(d: &Dictionary) -> Vec<(String, String)> {
     for m in &d.messages {
         let pair = |a: &str, b: &str| Some((d.message(a)?, d.message(b)?));
         let text = match m.name.as_str() {
-            "HelloAck" | "SensorFrameF64" | "ActuatorCommandF64" => continue,
+            "HelloAck" | "SensorFrameF64" | "FlightFrameF64" | "ActuatorCommandF64" => continue,
             "SensorFrameF32" => {
                 pair("SensorFrameF32", "SensorFrameF64").and_then(|(a, b)| payload_pair(a, b))
+            }
+            "FlightFrameF32" => {
+                pair("FlightFrameF32", "FlightFrameF64").and_then(|(a, b)| payload_pair(a, b))
             }
             "ActuatorCommandF32" => pair("ActuatorCommandF32", "ActuatorCommandF64")
                 .and_then(|(a, b)| payload_pair(a, b)),
