@@ -3,7 +3,11 @@
 # emulated UART with the host plant, lockstep, for the first SECONDS (default 2) of the
 # default mission (full state, SensorFrame) and of the flight sensor suite's
 # (`flight-nominal.toml`: FlightFrame in, the navigation's estimate back, protocol
-# version 4); each then in process, and the traces compared.
+# version 4); each then on the host, and the traces compared: the default mission against
+# the controller in process, the flight against the node in process on the same f32 wire
+# (`--link loopback --inject wire=f32`: the wire rounds the encoders to f32, which moves
+# the start transient's torques by tens of N m, so only that reference isolates the
+# firmware's arithmetic).
 # Usage: .ci/pil.sh [SECONDS]. Assumes .ci/setup-embedded.sh has run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,15 +21,17 @@ elf=firmware/target/pil/thumbv7em-none-eabihf/release/firmware
 cargo build -q -p sim-host --bin sim-host
 sim=target/debug/sim-host
 
-# pil NAME [RUN OPTIONS...]: the firmware and the in-process controller on the same run.
+# pil NAME REFERENCE [RUN OPTIONS...]: the firmware and the REFERENCE link ("" = in
+# process) on the same run.
 pil() {
-  local name=$1
-  shift
+  local name=$1 reference=$2
+  shift 2
   local dir="$out/$name"
   mkdir -p "$dir/pil" "$dir/inproc"
   "$sim" run --quiet --duration "$secs" --out "$dir/pil" --link "qemu:$elf" \
     --record-link "$dir/link.cap" "$@" | grep -v '^stage' | tee "$dir/pil.txt"
-  "$sim" run --quiet --duration "$secs" --out "$dir/inproc" "$@" > /dev/null
+  # shellcheck disable=SC2086 # the reference's options are words
+  "$sim" run --quiet --duration "$secs" --out "$dir/inproc" $reference "$@" > /dev/null
   grep -q "0 answers flagged WATCHDOG" "$dir/pil.txt" || { echo "PIL $name: the watchdog tripped"; exit 1; }
   paste -d, "$dir/inproc/trace.csv" "$dir/pil/trace.csv" | awk -F, -v name="$name" '
     NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) col[$i] = i; next }
@@ -40,8 +46,8 @@ pil() {
     }'
 }
 
-pil default
-pil flight --scenario sim-host/scenarios/flight-nominal.toml
+pil default ""
+pil flight "--link loopback --inject wire=f32" --scenario sim-host/scenarios/flight-nominal.toml
 # The navigation's estimate came back over the UART (one frame per telemetry frame).
 grep -Eq "[1-9][0-9]* navigation estimates \(0 missing\)" "$out/flight/pil.txt" \
   || { echo "PIL flight: no navigation estimate on the wire"; exit 1; }
