@@ -2,7 +2,8 @@
 //! nominal suite (`sim-host/scenarios/flight-nominal.toml`) with the controller behind
 //! `dsr_step_flight_at_*`, configured by the `nav.*` keys (`dsr_config_set`), exactly as C
 //! calls it (raw pointers, caller storage). In double precision the same flight as in
-//! process, bit for bit; in single precision (the Cortex-M4F's arithmetic) every claim.
+//! process, bit for bit; in single precision (the Cortex-M4F's arithmetic) every claim, and
+//! the same flight as the host's f32 controller (`run --f32`).
 #![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use core::ptr::null_mut;
@@ -13,7 +14,7 @@ use controller::mission::Stage;
 use controller::{Controller, Faults, Mode, NavConfig, NavTelemetry, Output, Status, Telemetry};
 use controller_ffi::*;
 use sim_core::closed_loop::fly;
-use sim_core::endpoint::{EventLog, InProcess, Reply};
+use sim_core::endpoint::{EventLog, InProcess, InProcessF32, Reply};
 use sim_core::error::LinkError;
 use sim_core::scenario::Scenario;
 use sim_core::summary::summarize;
@@ -255,6 +256,14 @@ fn the_flight_suite_in_single_precision_through_the_c_abi_meets_every_claim() {
     let scenario = flight_nominal();
     let mut c = CFlightF32::new(&scenario);
     let got = fly(&scenario, &mut c, |_, _| {}).unwrap();
+    // The host's own f32 controller (`run --f32`) flies the same flight.
+    let mut f32 = InProcessF32::new(&scenario.controller).unwrap();
+    let same = fly(&scenario, &mut f32, |_, _| {}).unwrap();
+    assert_eq!(got.rows.len(), same.rows.len());
+    for (a, b) in got.rows.iter().zip(&same.rows) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.tau), bits(&b.tau), "torques at t = {}", a.t);
+    }
     let summary = summarize(&scenario, "c-abi-f32", &got);
     println!("{}", summary.table());
     assert!(summary.all_pass(), "{}", summary.table());

@@ -160,9 +160,63 @@ impl Endpoint for InProcessF32 {
             qd: s.qd.map(|v| v as f32),
             fe: s.fe as f32,
         });
+        Ok(self.reply(&o))
+    }
+
+    fn exchange_flight(&mut self, k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        // Counted, as the node and the firmware step it (a float time of f32 precision is
+        // too coarse for a long flight).
+        let o = self.0.step_flight_at(
+            k,
+            &Measurements {
+                t: m.t as f32,
+                gyro: m.gyro as f32,
+                star: m.star as f32,
+                encoders: m.encoders.map(|v| v as f32),
+                camera: m.camera.map(|v| v as f32),
+                fe: m.fe as f32,
+                fresh: m.fresh,
+            },
+        );
+        Ok(self.reply(&o))
+    }
+
+    fn navigation(&self) -> Option<NavTelemetry<f64>> {
+        let n = self.0.navigation();
+        let f = f64::from;
+        Some(NavTelemetry {
+            attitude: n.attitude.map(f),
+            gyro_bias: f(n.gyro_bias),
+            attitude_std: n.attitude_std.map(f),
+            joints: n.joints.map(f),
+            joint_rates: n.joint_rates.map(f),
+            joint_std: n.joint_std.map(f),
+            velocity: n.velocity.map(f),
+            offsets: n.offsets.map(f),
+            offset_std: n.offset_std.map(f),
+            flags: n.flags,
+            refused: n.refused,
+        })
+    }
+
+    fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        let cfg = config_f32(&controller::Config {
+            nav: *nav,
+            ..controller::Config::paper()
+        })
+        .map_err(|_| LinkError::Invariant("the navigation tuning has no f32 form"))?;
+        self.0
+            .set_navigation(cfg.nav)
+            .map_err(LinkError::Navigation)
+    }
+}
+
+impl InProcessF32 {
+    /// The reply of a step: its output and telemetry widened.
+    fn reply(&self, o: &Output<f32>) -> Reply {
         let w = |a: [f32; 4]| a.map(f64::from);
         let t = self.0.telemetry();
-        Ok(Reply {
+        Reply {
             output: Output {
                 torques: o.torques.map(f64::from),
                 status: controller::Status {
@@ -198,6 +252,6 @@ impl Endpoint for InProcessF32 {
                     flags: t.contact.flags,
                 },
             },
-        })
+        }
     }
 }
