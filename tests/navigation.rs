@@ -140,7 +140,6 @@ fn a_gyro_bias_step_of_1e_3_rad_s_at_8_s() {
 }
 
 #[test]
-#[ignore = "known defect (REPORT-navigation.md): a frozen left-arm encoder in stage 2 is flagged but the estimate diverges (0.34 m)"]
 fn one_encoder_frozen_for_1_s() {
     let (r, s) = run(&flight(|s| {
         s.flight.encoders.frozen = vec![Frozen {
@@ -154,11 +153,18 @@ fn one_encoder_frozen_for_1_s() {
         flag_steps(&r, NavFlags::ENCODER_FROZEN) > 500,
         "frozen not flagged"
     );
+    // The grasp's angle closure finds the stuck reading and gives the joint from the
+    // other five (docs/CONTROLLER.md "One encoder lost"); before it, the estimate
+    // coasted on the model and diverged (0.34 m).
+    assert!(
+        flag_steps(&r, NavFlags::ENCODER_CLOSED) >= 990,
+        "the closure did not take over"
+    );
     let e = worst_pose_error(&r, 1.6);
     println!("worst plug pose estimate error {e} m");
-    assert!(e < 2e-2, "diverged: {e} m");
+    assert!(e < 1e-3, "estimate off by {e} m");
     assert!(r.rows.iter().all(|row| row.mode != 2), "safe mode");
-    println!("claims all pass: {}", s.all_pass());
+    assert!(s.all_pass(), "{}", s.table());
 }
 
 #[test]

@@ -67,7 +67,7 @@ impl<T: Real> Node<T> {
         let n = self.controller.navigation();
         let wire = Navigation {
             k,
-            // The 15 flags fit the wire's 16 bits (`NavFlags::COUNT`).
+            // The 16 flags are the wire's 16 bits (`NavFlags::COUNT`, checked below).
             flags: (n.flags.0 & u32::from(hil_protocol::message::NAV_FLAGS_MASK)) as u16,
             attitude: n.attitude.map(to_f32),
             gyro_bias: to_f32(n.gyro_bias),
@@ -110,3 +110,7 @@ impl<T: Real> Node<T> {
         self.send(&Message::Housekeeping(wire), out);
     }
 }
+
+const _: () = assert!(
+    controller::nav::NavFlags::COUNT == 16 && hil_protocol::message::NAV_FLAGS_MASK == 0xFFFF
+);

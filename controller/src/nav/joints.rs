@@ -83,6 +83,10 @@ pub struct Joint<T> {
     refused_in_row: u32,
     /// Initialized by a first reading.
     pub primed: bool,
+    /// Identical readings in a row, and whether the angle closure found the encoder stuck
+    /// (cleared by a new reading): [`angle_closure`].
+    same: u32,
+    stuck: bool,
     /// Covariance `[P_thth, P_thw, P_ww]`.
     pub p: [T; 3],
     /// This step's verdicts.
@@ -116,6 +120,8 @@ impl<T: Real> Joint<T> {
             since_sample: 0,
             refused_in_row: 0,
             primed: false,
+            same: 0,
+            stuck: false,
             p: [z; 3],
             status: EncoderStatus::default(),
         }
@@ -168,9 +174,13 @@ impl<T: Real> Joint<T> {
                 if z != self.last_reading {
                     self.last_reading = z;
                     self.moved = T::zero();
+                    self.same = 0;
+                    self.stuck = false;
+                } else {
+                    self.same = self.same.saturating_add(1);
                 }
                 self.since_sample = 0;
-                status.frozen = self.moved > m.frozen_angle;
+                status.frozen = self.moved > m.frozen_angle || self.stuck;
                 let nu = z - offset - self.angle;
                 if self.refused_in_row >= m.reacquire {
                     // Refused in a row: the filter, not the encoder, is off. Widen by the
@@ -215,4 +225,72 @@ impl<T: Real> Default for Joint<T> {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// Identical readings in a row that, with the closure's residual out of its gate, make
+/// an encoder stuck.
+pub const STUCK_READINGS: u32 = 3;
+
+/// The grasp's angle closure: both grippers hold one rigid target, so link 3's and link
+/// 6's absolute angles differ by a constant, `th1 + th2 + th3 - (th4 + th5 + th6) = C`
+/// (the carrier angle cancels; docs/MODEL.md). While every encoder is usable its value is
+/// learnt from the estimates (low-pass, gain `k` per step: offsets are still being
+/// learnt). When exactly one joint's encoder is not (frozen, stale, out of range) and `C`
+/// is known, that joint's angle and rate are the closure's of the other five instead of
+/// the model's prediction, which a coasting tracker integrates into metres at the plug
+/// within a second.
+///
+/// It also finds a frozen encoder sooner than its own monitor can (whose estimate the
+/// stuck reading holds back): when the closure's residual leaves `gate` (rad) while
+/// exactly one encoder's reading has not changed for [`STUCK_READINGS`] samples, that
+/// encoder is stuck until its reading changes. Returns the joint substituted.
+pub fn angle_closure<T: Real>(
+    joints: &mut [Joint<T>; 6],
+    c_known: &mut Option<T>,
+    k: T,
+    gate: T,
+) -> Option<usize> {
+    let sign = |j: usize| if j < 3 { T::one() } else { -T::one() };
+    let mut bad = 0usize;
+    let mut which = 0usize;
+    let (mut stuck, mut stuck_at) = (0usize, 0usize);
+    let (mut angle_sum, mut rate_sum) = (T::zero(), T::zero());
+    for (j, joint) in joints.iter().enumerate() {
+        let st = joint.status;
+        if !joint.primed || st.frozen || st.stale || st.out_of_range {
+            bad += 1;
+            which = j;
+        }
+        if joint.same >= STUCK_READINGS {
+            stuck += 1;
+            stuck_at = j;
+        }
+        angle_sum += sign(j) * joint.angle;
+        rate_sum += sign(j) * joint.rate;
+    }
+    if let (0, 1, Some(c)) = (bad, stuck, *c_known) {
+        if (angle_sum - c).abs() > gate {
+            let joint = &mut joints[stuck_at];
+            joint.stuck = true;
+            joint.status.frozen = true;
+            bad = 1;
+            which = stuck_at;
+        }
+    }
+    match (bad, *c_known) {
+        (0, None) => *c_known = Some(angle_sum),
+        (0, Some(c)) => *c_known = Some(c + k * (angle_sum - c)),
+        (1, Some(c)) => {
+            let s = sign(which);
+            let joint = &mut joints[which];
+            // The others' sums: remove this joint's own term.
+            let others_angle = angle_sum - s * joint.angle;
+            let others_rate = rate_sum - s * joint.rate;
+            joint.angle = s * (c - others_angle);
+            joint.rate = -s * others_rate;
+            return Some(which);
+        }
+        _ => {}
+    }
+    None
 }

@@ -136,8 +136,11 @@ impl NavFlags {
     pub const NOT_ALIGNED: NavFlags = NavFlags(1 << 13);
     /// The model acceleration could not be evaluated (zero used).
     pub const NO_MODEL: NavFlags = NavFlags(1 << 14);
+    /// One joint's encoder not usable: its angle and rate from the grasp's angle closure
+    /// of the other five ([`joints::angle_closure`]).
+    pub const ENCODER_CLOSED: NavFlags = NavFlags(1 << 15);
     /// Number of flags.
-    pub const COUNT: usize = 15;
+    pub const COUNT: usize = 16;
     /// Whether any bit of `other` is set.
     pub const fn contains(self, other: NavFlags) -> bool {
         self.0 & other.0 != 0
@@ -199,6 +202,8 @@ pub struct Navigator<T: Real> {
     lag: T,
     /// `Mh11^-1 Mh12` (2x4) of the last step.
     momentum_map: SMatrix<T, 2, 4>,
+    /// The grasp's angle closure `C` ([`joints::angle_closure`]), once learnt.
+    closure_angle: Option<T>,
     /// Predicted camera pose per step (ring) and the pending camera rows.
     camera_ring: [[T; 3]; CAMERA_RING],
     camera_pending: [T; 3],
@@ -260,6 +265,7 @@ impl<T: Real> Navigator<T> {
                 T::one()
             },
             momentum_map: SMatrix::zeros(),
+            closure_angle: None,
             camera_ring: [[z; 3]; CAMERA_RING],
             camera_pending: [z; 3],
             camera_rows: 0,
@@ -412,6 +418,15 @@ impl<T: Real> Navigator<T> {
                 self.refused[1] = self.refused[1].saturating_add(1);
             }
             let _ = used;
+        }
+
+        // One joint without a usable encoder: the grasp's angle closure gives it (its
+        // learning gain: a 0.1 s time constant).
+        // Its residual's gate: the six estimates' noise (at most the encoders'), 8 sigma.
+        let k = (dt / c::<T>(0.1)).min(T::one());
+        let gate = c::<T>(8.0 * 6f64.sqrt()) * cfg.encoder_noise.max(c(1e-7));
+        if joints::angle_closure(&mut self.joints, &mut self.closure_angle, k, gate).is_some() {
+            flags |= NavFlags::ENCODER_CLOSED;
         }
 
         // Camera: hold the sample for the rows of the next steps.

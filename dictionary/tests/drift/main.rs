@@ -106,6 +106,6 @@ fn field_ranges_are_what_the_decoder_accepts() {
         }
     }
     // role (Hello, HelloAck), mode, reason; Housekeeping's mode and stage, Event's severity;
-    // the flight frames' `fresh` and the navigation's `flags`.
-    assert_eq!(checked, 7 * 256 + 3 * 65_536);
+    // the flight frames' `fresh`.
+    assert_eq!(checked, 7 * 256 + 2 * 65_536);
 }

@@ -12,8 +12,8 @@ pub const NAVIGATION_LEN: usize = 130;
 /// The defined bits of [`FlightFrame::fresh`] (`controller::Fresh`: gyro, star tracker,
 /// camera, force sensor, encoders 1-6).
 pub const FRESH_MASK: u16 = 0x03FF;
-/// The defined bits of [`Navigation::flags`] (`controller::NavFlags`, 15 flags).
-pub const NAV_FLAGS_MASK: u16 = 0x7FFF;
+/// The defined bits of [`Navigation::flags`] (`controller::NavFlags`, 16 flags: all).
+pub const NAV_FLAGS_MASK: u16 = 0xFFFF;
 
 /// Host -> controller, once per step: what the flight sensors measured (instead of the
 /// full state of a [`SensorFrame`](super::SensorFrame)). Nothing measures the carrier's
@@ -74,7 +74,7 @@ impl<T: WireFloat> FlightFrame<T> {
 pub struct Navigation {
     /// Step index of the estimate.
     pub k: u32,
-    /// The navigation's flags of that step ([`NAV_FLAGS_MASK`] bits).
+    /// The navigation's flags of that step (`controller::NavFlags`).
     pub flags: u16,
     /// Estimated `th0` (rad) and its rate (rad/s).
     pub attitude: [f32; 2],
@@ -108,9 +108,8 @@ impl Navigation {
         put_all(w, &self.offset_std)
     }
 
-    /// `None`: an undefined flag bit.
-    pub(super) fn get(r: &mut Reader<'_>) -> Result<Option<Self>, Underflow> {
-        let n = Self {
+    pub(super) fn get(r: &mut Reader<'_>) -> Result<Self, Underflow> {
+        Ok(Self {
             k: r.u32()?,
             flags: r.u16()?,
             attitude: get_array(r)?,
@@ -121,8 +120,7 @@ impl Navigation {
             velocity: get_array(r)?,
             offsets: get_array(r)?,
             offset_std: get_array(r)?,
-        };
-        Ok((n.flags & !NAV_FLAGS_MASK == 0).then_some(n))
+        })
     }
 }
 

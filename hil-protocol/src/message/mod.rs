@@ -448,9 +448,7 @@ impl Message {
                 Self::Housekeeping(Housekeeping::get(r).map_err(bad_len)?.ok_or(invalid)?)
             }
             MessageType::Event => Self::Event(Event::get(r).map_err(bad_len)?.ok_or(invalid)?),
-            MessageType::Navigation => {
-                Self::Navigation(Navigation::get(r).map_err(bad_len)?.ok_or(invalid)?)
-            }
+            MessageType::Navigation => Self::Navigation(Navigation::get(r).map_err(bad_len)?),
             MessageType::Heartbeat => Self::Heartbeat(Heartbeat {
                 uptime_ms: r.u32().map_err(bad_len)?,
                 frames_ok: r.u32().map_err(bad_len)?,
