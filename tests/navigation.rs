@@ -114,7 +114,8 @@ fn star_tracker_out_for_10_s_in_stage_2() {
     );
     assert!(worst_pose_error(&r, 1.6) < 1e-3, "diverged");
     assert!(r.rows.iter().all(|row| row.mode != 2), "safe mode");
-    println!("claims all pass: {}", s.all_pass());
+    // Judged on the plant's truth: every claim holds through the fault.
+    assert!(s.all_pass(), "{}", s.table());
 }
 
 #[test]
@@ -136,7 +137,8 @@ fn a_gyro_bias_step_of_1e_3_rad_s_at_8_s() {
     );
     assert!(flag_steps(&r, NavFlags::STAR_GATED) + flag_steps(&r, NavFlags::STAR_REACQUIRED) > 0);
     assert!(r.rows.iter().all(|row| row.mode != 2), "safe mode");
-    println!("claims all pass: {}", s.all_pass());
+    // Judged on the plant's truth: every claim holds through the fault.
+    assert!(s.all_pass(), "{}", s.table());
 }
 
 #[test]

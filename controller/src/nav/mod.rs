@@ -424,7 +424,7 @@ impl<T: Real> Navigator<T> {
         // learning gain: a 0.1 s time constant).
         // Its residual's gate: the six estimates' noise (at most the encoders'), 8 sigma.
         let k = (dt / c::<T>(0.1)).min(T::one());
-        let gate = c::<T>(8.0 * 6f64.sqrt()) * cfg.encoder_noise.max(c(1e-7));
+        let gate = c::<T>(8.0) * c::<T>(6.0).sqrt() * cfg.encoder_noise.max(c(1e-7));
         if joints::angle_closure(&mut self.joints, &mut self.closure_angle, k, gate).is_some() {
             flags |= NavFlags::ENCODER_CLOSED;
         }
