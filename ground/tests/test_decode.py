@@ -49,7 +49,9 @@ def test_every_frame_of_a_clean_run_decodes(dictionary, clean_capture):
     assert names.count("SensorFrameF64") == STEPS
     assert names.count("ActuatorCommandF64") == STEPS
     assert names.count("Telemetry") == STEPS
-    assert names.count("ConfigSetBatch") == 1 + 10
+    # The node's settings in one batch, then the controller's keys 16 to a batch.
+    controller_keys = sum(1 for k in dictionary.config_keys if k < 0xF000)
+    assert names.count("ConfigSetBatch") == 1 + -(-controller_keys // 16)
     assert names.count("ConfigCommit") == 1
     keys = {v for r in decoded.frames if r.frame.name == "ConfigSetBatch"
             for k, v in r.frame.values.items() if k.startswith("key[")}
