@@ -64,7 +64,7 @@ pub use settings::{NodeConfig, DEFAULT_HOUSEKEEPING_EVERY, DEFAULT_MAX_STEP_JUMP
 
 use config_upload::MARK_WORDS;
 use counters::inc;
-use stepping::{Answer, Input, Received};
+use stepping::{Answer, Received};
 
 /// The caller's monotonic clock, microseconds since an arbitrary epoch.
 pub type Clock = u64;
@@ -279,79 +279,17 @@ impl<T: Real> Node<T> {
                 self.nack(&h, NackReason::NotInThisMode, out)
             }
             Message::ModeCommand(m) => self.on_mode(m),
-            Message::SensorFrameF32(s) => self.on_sensors(
-                now,
-                &h,
-                Received {
-                    k: s.k,
-                    input: Input::Full {
-                        q: s.q.map(f64::from),
-                        qd: s.qd.map(f64::from),
-                    },
-                    fe: f64::from(s.fe),
-                    f64_wire: false,
-                },
-                out,
-            ),
-            Message::SensorFrameF64(s) => {
-                if !self.cfg.f64_frames {
-                    inc(&mut self.counters.unsupported);
-                    self.nack(&h, NackReason::Unsupported, out);
-                    return;
-                }
-                self.on_sensors(
-                    now,
-                    &h,
-                    Received {
-                        k: s.k,
-                        input: Input::Full { q: s.q, qd: s.qd },
-                        fe: s.fe,
-                        f64_wire: true,
-                    },
-                    out,
-                )
+            Message::SensorFrameF32(s) => self.on_sensors(now, &h, Received::full(&s, false), out),
+            Message::FlightFrameF32(f) => {
+                self.on_sensors(now, &h, Received::flight(&f, false), out)
             }
-            Message::FlightFrameF32(f) => self.on_sensors(
-                now,
-                &h,
-                Received {
-                    k: f.k,
-                    input: Input::Flight {
-                        gyro: f64::from(f.gyro),
-                        star: f64::from(f.star),
-                        encoders: f.encoders.map(f64::from),
-                        camera: f.camera.map(f64::from),
-                        fresh: f.fresh,
-                    },
-                    fe: f64::from(f.fe),
-                    f64_wire: false,
-                },
-                out,
-            ),
-            Message::FlightFrameF64(f) => {
-                if !self.cfg.f64_frames {
-                    inc(&mut self.counters.unsupported);
-                    self.nack(&h, NackReason::Unsupported, out);
-                    return;
-                }
-                self.on_sensors(
-                    now,
-                    &h,
-                    Received {
-                        k: f.k,
-                        input: Input::Flight {
-                            gyro: f.gyro,
-                            star: f.star,
-                            encoders: f.encoders,
-                            camera: f.camera,
-                            fresh: f.fresh,
-                        },
-                        fe: f.fe,
-                        f64_wire: true,
-                    },
-                    out,
-                )
+            // The f64 frames only where the node accepts them (pipe, TCP).
+            Message::SensorFrameF64(_) | Message::FlightFrameF64(_) if !self.cfg.f64_frames => {
+                inc(&mut self.counters.unsupported);
+                self.nack(&h, NackReason::Unsupported, out);
             }
+            Message::SensorFrameF64(s) => self.on_sensors(now, &h, Received::full(&s, true), out),
+            Message::FlightFrameF64(f) => self.on_sensors(now, &h, Received::flight(&f, true), out),
             Message::Heartbeat(_) => self.heartbeat(now, out),
             Message::HelloAck(_)
             | Message::ConfigAck(_)

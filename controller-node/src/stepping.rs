@@ -4,7 +4,9 @@
 
 use hil_protocol::budget::line_len;
 use hil_protocol::message::{status_flags, ACTUATOR_F32_LEN, ACTUATOR_F64_LEN, TELEMETRY_LEN};
-use hil_protocol::{ActuatorCommand, Header, Message, NackReason, SensorFrame};
+use hil_protocol::{
+    ActuatorCommand, FlightFrame, Header, Message, NackReason, SensorFrame, WireFloat,
+};
 
 use controller::controller::{Mode, Output, Sensors};
 use controller::faults::Faults;
@@ -41,6 +43,37 @@ pub(crate) struct Received {
     pub(crate) input: Input,
     pub(crate) fe: f64,
     pub(crate) f64_wire: bool,
+}
+
+impl Received {
+    /// A full-state frame of either precision.
+    pub(crate) fn full<W: WireFloat + Into<f64>>(s: &SensorFrame<W>, f64_wire: bool) -> Self {
+        Self {
+            k: s.k,
+            input: Input::Full {
+                q: s.q.map(Into::into),
+                qd: s.qd.map(Into::into),
+            },
+            fe: s.fe.into(),
+            f64_wire,
+        }
+    }
+
+    /// A flight sensor frame of either precision.
+    pub(crate) fn flight<W: WireFloat + Into<f64>>(f: &FlightFrame<W>, f64_wire: bool) -> Self {
+        Self {
+            k: f.k,
+            input: Input::Flight {
+                gyro: f.gyro.into(),
+                star: f.star.into(),
+                encoders: f.encoders.map(Into::into),
+                camera: f.camera.map(Into::into),
+                fresh: f.fresh,
+            },
+            fe: f.fe.into(),
+            f64_wire,
+        }
+    }
 }
 
 pub(crate) fn to_f64<T: Real>(v: T) -> f64 {

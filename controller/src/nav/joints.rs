@@ -231,6 +231,19 @@ impl<T: Real> Default for Joint<T> {
 /// an encoder stuck.
 pub const STUCK_READINGS: u32 = 3;
 
+/// Steps the closure's residual must have stayed within half its gate before a residual
+/// out of it is taken as a stuck encoder (0.5 s at 1 kHz).
+pub const CLOSURE_SETTLED: u32 = 500;
+
+/// What [`angle_closure`] keeps between steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Closure<T> {
+    /// The closure's constant `C` (rad), once learnt.
+    pub c: Option<T>,
+    /// Steps in a row with every encoder usable and the residual within half its gate.
+    pub settled: u32,
+}
+
 /// The grasp's angle closure: both grippers hold one rigid target, so link 3's and link
 /// 6's absolute angles differ by a constant, `th1 + th2 + th3 - (th4 + th5 + th6) = C`
 /// (the carrier angle cancels; docs/MODEL.md). While every encoder is usable its value is
@@ -241,12 +254,14 @@ pub const STUCK_READINGS: u32 = 3;
 /// within a second.
 ///
 /// It also finds a frozen encoder sooner than its own monitor can (whose estimate the
-/// stuck reading holds back): when the closure's residual leaves `gate` (rad) while
-/// exactly one encoder's reading has not changed for [`STUCK_READINGS`] samples, that
-/// encoder is stuck until its reading changes. Returns the joint substituted.
+/// stuck reading holds back): when the closure's residual leaves `gate` (rad) after
+/// [`CLOSURE_SETTLED`] steps within half of it (not in a transient, when the trackers lag:
+/// there a coarse encoder's unchanged reading is no evidence), while exactly one
+/// encoder's reading has not changed for [`STUCK_READINGS`] samples, that encoder is stuck
+/// until its reading changes. Returns the joint substituted.
 pub fn angle_closure<T: Real>(
     joints: &mut [Joint<T>; 6],
-    c_known: &mut Option<T>,
+    closure: &mut Closure<T>,
     k: T,
     gate: T,
 ) -> Option<usize> {
@@ -268,8 +283,10 @@ pub fn angle_closure<T: Real>(
         angle_sum += sign(j) * joint.angle;
         rate_sum += sign(j) * joint.rate;
     }
-    if let (0, 1, Some(c)) = (bad, stuck, *c_known) {
-        if (angle_sum - c).abs() > gate {
+    let residual = closure.c.map(|c| (angle_sum - c).abs());
+    let settled = closure.settled >= CLOSURE_SETTLED;
+    if let (0, 1, Some(r), true) = (bad, stuck, residual, settled) {
+        if r > gate {
             let joint = &mut joints[stuck_at];
             joint.stuck = true;
             joint.status.frozen = true;
@@ -277,9 +294,13 @@ pub fn angle_closure<T: Real>(
             which = stuck_at;
         }
     }
-    match (bad, *c_known) {
-        (0, None) => *c_known = Some(angle_sum),
-        (0, Some(c)) => *c_known = Some(c + k * (angle_sum - c)),
+    closure.settled = match residual {
+        Some(r) if bad == 0 && r <= gate / c::<T>(2.0) => closure.settled.saturating_add(1),
+        _ => 0,
+    };
+    match (bad, closure.c) {
+        (0, None) => closure.c = Some(angle_sum),
+        (0, Some(c)) => closure.c = Some(c + k * (angle_sum - c)),
         (1, Some(c)) => {
             let s = sign(which);
             let joint = &mut joints[which];

@@ -202,8 +202,8 @@ pub struct Navigator<T: Real> {
     lag: T,
     /// `Mh11^-1 Mh12` (2x4) of the last step.
     momentum_map: SMatrix<T, 2, 4>,
-    /// The grasp's angle closure `C` ([`joints::angle_closure`]), once learnt.
-    closure_angle: Option<T>,
+    /// The grasp's angle closure ([`joints::angle_closure`]).
+    closure: joints::Closure<T>,
     /// Predicted camera pose per step (ring) and the pending camera rows.
     camera_ring: [[T; 3]; CAMERA_RING],
     camera_pending: [T; 3],
@@ -265,7 +265,7 @@ impl<T: Real> Navigator<T> {
                 T::one()
             },
             momentum_map: SMatrix::zeros(),
-            closure_angle: None,
+            closure: joints::Closure::default(),
             camera_ring: [[z; 3]; CAMERA_RING],
             camera_pending: [z; 3],
             camera_rows: 0,
@@ -425,7 +425,7 @@ impl<T: Real> Navigator<T> {
         // Its residual's gate: the six estimates' noise (at most the encoders'), 8 sigma.
         let k = (dt / c::<T>(0.1)).min(T::one());
         let gate = c::<T>(8.0) * c::<T>(6.0).sqrt() * cfg.encoder_noise.max(c(1e-7));
-        if joints::angle_closure(&mut self.joints, &mut self.closure_angle, k, gate).is_some() {
+        if joints::angle_closure(&mut self.joints, &mut self.closure, k, gate).is_some() {
             flags |= NavFlags::ENCODER_CLOSED;
         }
 
