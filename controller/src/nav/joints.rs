@@ -255,8 +255,8 @@ pub struct Closure<T> {
 ///
 /// It also finds a frozen encoder sooner than its own monitor can (whose estimate the
 /// stuck reading holds back): when the closure's residual leaves `gate` (rad) after
-/// [`CLOSURE_SETTLED`] steps within half of it (not in a transient, when the trackers lag:
-/// there a coarse encoder's unchanged reading is no evidence), while exactly one
+/// [`CLOSURE_SETTLED`] steps within half of it and `quiet` (not in a transient, when the
+/// trackers lag: there a coarse encoder's unchanged reading is no evidence), while exactly one
 /// encoder's reading has not changed for [`STUCK_READINGS`] samples, that encoder is stuck
 /// until its reading changes. Returns the joint substituted.
 pub fn angle_closure<T: Real>(
@@ -264,6 +264,7 @@ pub fn angle_closure<T: Real>(
     closure: &mut Closure<T>,
     k: T,
     gate: T,
+    quiet: bool,
 ) -> Option<usize> {
     let sign = |j: usize| if j < 3 { T::one() } else { -T::one() };
     let mut bad = 0usize;
@@ -295,7 +296,9 @@ pub fn angle_closure<T: Real>(
         }
     }
     closure.settled = match residual {
-        Some(r) if bad == 0 && r <= gate / c::<T>(2.0) => closure.settled.saturating_add(1),
+        Some(r) if quiet && bad == 0 && r <= gate / c::<T>(2.0) => {
+            closure.settled.saturating_add(1)
+        }
         _ => 0,
     };
     match (bad, closure.c) {

@@ -425,7 +425,10 @@ impl<T: Real> Navigator<T> {
         // Its residual's gate: the six estimates' noise (at most the encoders'), 8 sigma.
         let k = (dt / c::<T>(0.1)).min(T::one());
         let gate = c::<T>(8.0) * c::<T>(6.0).sqrt() * cfg.encoder_noise.max(c(1e-7));
-        if joints::angle_closure(&mut self.joints, &mut self.closure, k, gate).is_some() {
+        // Quiet: the model predicts no transient (the start's runs to rad/s^2; a stage's
+        // ramps stay near 1e-2 rad/s^2).
+        let quiet = self.accel_peak.iter().all(|p| *p < c(0.1));
+        if joints::angle_closure(&mut self.joints, &mut self.closure, k, gate, quiet).is_some() {
             flags |= NavFlags::ENCODER_CLOSED;
         }
 
