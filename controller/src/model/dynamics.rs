@@ -41,12 +41,10 @@ pub struct BodyState<T: Real> {
     pub rate: T,
 }
 
-/// Evaluates `M(q)` and the bias `C(q, q') q'` in one pass over the bodies.
+/// Evaluates `M(q)` and the bias `C(q, q') q'`.
 ///
-/// Accumulated in place, one update `m Jv^T Jv + I Jw^T Jw` per body on the lower
-/// triangle (then mirrored): no 9x9 temporaries. The controller's step does not form
-/// `M` at all (it projects body by body, `reduced::reduced_model`); this is the plant's
-/// and the tests' free-floating model.
+/// The controller's step does not form `M` at all (it projects body by body,
+/// `reduced::reduced_model`); this is the plant's and the tests' free-floating model.
 pub fn free_floating<T: Real>(
     p: &Params<T>,
     q: &RobotVector<T>,
@@ -55,63 +53,103 @@ pub fn free_floating<T: Real>(
     free_floating_of(p, &Kinematics::new(p, q), qd)
 }
 
-/// [`free_floating`] from kinematics already evaluated at `q`.
-///
-/// An arm's links move with the carrier's three coordinates and the arm's own three
-/// joints only, so each arm's bodies are accumulated on those six coordinates (a 6x6
-/// lower triangle, 21 entries instead of 45) and added to `M` once: the two arms do not
-/// couple (`M`'s left-right block is zero).
+/// [`free_floating`] from kinematics already evaluated at `q`: [`mass_matrix_of`] and
+/// [`bias_of`], for the callers that need only one of them.
 pub fn free_floating_of<T: Real>(
     p: &Params<T>,
     kin: &Kinematics<T>,
     qd: &RobotVector<T>,
 ) -> FreeFloating<T> {
+    FreeFloating {
+        mass: mass_matrix_of(p, kin),
+        bias: bias_of(p, kin, qd),
+    }
+}
+
+/// The robot coordinates an arm's bodies move with: `x0, y0, th0`, then the arm's joints
+/// (ascending, so a lower triangle on them maps onto the lower triangle of `M`).
+fn arm_coordinates(side: Side) -> [usize; 6] {
+    let j = side.first_joint();
+    [0, 1, TH0, j, j + 1, j + 2]
+}
+
+/// Link `k` (1..=3) of an arm: its centroid and its Jacobian rows `(vx, vy, w)` on the
+/// arm's coordinates ([`arm_coordinates`]). `x0` and `y0` move it as a whole, `th0` and
+/// joints `1..k` turn it about their pivots (`point_jacobian`).
+#[inline]
+fn link_rows<T: Real>(
+    p: &Params<T>,
+    frame: &ArmFrame<T>,
+    k: usize,
+) -> (Vector2<T>, [SVector<T, 6>; 3]) {
+    let r = frame.point(k, &p.com_offset(frame.side.first_link() + k - 1));
+    let (mut vx, mut vy, mut jw) = (
+        SVector::<T, 6>::zeros(),
+        SVector::<T, 6>::zeros(),
+        SVector::<T, 6>::zeros(),
+    );
+    vx[0] = T::one();
+    vy[1] = T::one();
+    for (i, pivot) in frame.pivot.iter().take(k + 1).enumerate() {
+        let lever = perp(&(r - pivot));
+        vx[2 + i] = lever.x;
+        vy[2 + i] = lever.y;
+        jw[2 + i] = T::one();
+    }
+    (r, [vx, vy, jw])
+}
+
+/// `M(q)` from kinematics already evaluated at `q`.
+///
+/// Accumulated in place, one update `m Jv^T Jv + I Jw^T Jw` per body on the lower
+/// triangle (then mirrored): no 9x9 temporaries. An arm's links move with the carrier's
+/// three coordinates and the arm's own three joints only, so each arm's bodies are
+/// accumulated on those six coordinates (a 6x6 lower triangle, 21 entries instead of 45)
+/// and added to `M` once: the two arms do not couple (`M`'s left-right block is zero).
+pub fn mass_matrix_of<T: Real>(p: &Params<T>, kin: &Kinematics<T>) -> RobotMatrix<T> {
     let mut mass = RobotMatrix::zeros();
-    let mut bias = RobotVector::zeros();
     // Carrier: its centroid is (x0, y0), its angle th0.
     mass[(0, 0)] = p.carrier_mass;
     mass[(1, 1)] = p.carrier_mass;
     mass[(TH0, TH0)] = p.carrier_inertia;
     for side in [Side::Left, Side::Right] {
         let frame = kin.arm(side);
-        let rates = arm_rates(qd, side);
-        let j = side.first_joint();
-        // The arm's coordinates: x0, y0, th0, then its joints (ascending, so a lower
-        // triangle maps onto the lower triangle).
-        let coords = [0, 1, TH0, j, j + 1, j + 2];
         let mut block = SMatrix::<T, 6, 6>::zeros();
-        let mut arm_bias = SVector::<T, 6>::zeros();
         for k in 1..=3 {
             let link = &p.links[side.first_link() + k - 1];
-            let r = frame.point(k, &p.com_offset(side.first_link() + k - 1));
-            // The body's Jacobian rows on the arm's coordinates: x0 and y0 move it as a
-            // whole, th0 and joints 1..k turn it about their pivots (`point_jacobian`).
-            let (mut vx, mut vy, mut jw) = (
-                SVector::<T, 6>::zeros(),
-                SVector::<T, 6>::zeros(),
-                SVector::<T, 6>::zeros(),
-            );
-            vx[0] = T::one();
-            vy[1] = T::one();
-            for (i, pivot) in frame.pivot.iter().take(k + 1).enumerate() {
-                let lever = perp(&(r - pivot));
-                vx[2 + i] = lever.x;
-                vy[2 + i] = lever.y;
-                jw[2 + i] = T::one();
-            }
+            let (_, [vx, vy, jw]) = link_rows(p, frame, k);
             add_body(&mut block, link.mass, &vx, &vy, link.inertia, &jw);
-            let a = frame.point_bias(&rates, k, &r);
-            arm_bias += (vx * a.x + vy * a.y) * link.mass;
         }
+        let coords = arm_coordinates(side);
         for (a, &ca) in coords.iter().enumerate() {
-            bias[ca] += arm_bias[a];
             for (b, &cb) in coords.iter().enumerate().take(a + 1) {
                 mass[(ca, cb)] += block[(a, b)];
             }
         }
     }
     mass.fill_upper_triangle_with_lower_triangle();
-    FreeFloating { mass, bias }
+    mass
+}
+
+/// The bias `C(q, q') q' = sum_b m_b Jv_b^T (Jv_b' q')` from kinematics already evaluated
+/// at `q` (the carrier adds none: its Jacobian is constant).
+pub fn bias_of<T: Real>(p: &Params<T>, kin: &Kinematics<T>, qd: &RobotVector<T>) -> RobotVector<T> {
+    let mut bias = RobotVector::zeros();
+    for side in [Side::Left, Side::Right] {
+        let frame = kin.arm(side);
+        let rates = arm_rates(qd, side);
+        let mut arm_bias = SVector::<T, 6>::zeros();
+        for k in 1..=3 {
+            let link = &p.links[side.first_link() + k - 1];
+            let (r, [vx, vy, _]) = link_rows(p, frame, k);
+            let a = frame.point_bias(&rates, k, &r);
+            arm_bias += (vx * a.x + vy * a.y) * link.mass;
+        }
+        for (a, &ca) in arm_coordinates(side).iter().enumerate() {
+            bias[ca] += arm_bias[a];
+        }
+    }
+    bias
 }
 
 /// `m += a (x x^T + y y^T) + b w w^T` on the lower triangle (mirrored once when the sum

@@ -69,7 +69,8 @@ impl ArmCholesky {
     pub(super) fn new(m: &RobotMatrix<f64>) -> Result<Self, PlantError> {
         let arm = [chol3(block(m, 0, 0))?, chol3(block(m, 1, 1))?];
         // X^T = L_arm^-1 M_arm,c.
-        let coupling = [0, 1].map(|i| lower_solve(&arm[i], block(m, i, 2)).transpose());
+        let coupling_of = |i: usize| lower_solve(&arm[i], block(m, i, 2)).transpose();
+        let coupling = [coupling_of(0), coupling_of(1)];
         let schur = block(m, 2, 2)
             - coupling[0] * coupling[0].transpose()
             - coupling[1] * coupling[1].transpose();
@@ -156,14 +157,18 @@ impl LockMetric {
             1.0 / p.target_inertia,
         );
         // Lock s's rows 3s..3s+3; its arm's joints are columns BLOCKS[s].
-        let w_arm = [0, 1].map(|s| {
+        // (Closures called twice rather than `[0, 1].map`, which moves the matrices through
+        // a drain buffer.)
+        let w_arm_of = |s: usize| {
             let arm_t = a.fixed_view::<3, 3>(3 * s, BLOCKS[s]).transpose();
             lower_solve(&robot.arm[s], arm_t)
-        });
-        let w_carrier = [0, 1].map(|s| {
+        };
+        let w_arm = [w_arm_of(0), w_arm_of(1)];
+        let w_carrier_of = |s: usize| {
             let carrier_t = a.fixed_view::<3, 3>(3 * s, BLOCKS[2]).transpose();
             lower_solve(&robot.carrier, carrier_t - robot.coupling[s] * w_arm[s])
-        });
+        };
+        let w_carrier = [w_carrier_of(0), w_carrier_of(1)];
         let a_t = a.fixed_view::<6, 3>(0, 9);
         let mut s = a_t * Matrix3::from_diagonal(&target_inv) * a_t.transpose();
         for i in 0..2 {

@@ -13,7 +13,7 @@ use controller::model::closure::{
     close_from_left, lock_jacobian, lock_jacobian_of, lock_residual, lock_residual_of, ChainVector,
     Elbow, LockVector, ModelError,
 };
-use controller::model::dynamics::{free_floating_of, robot_bodies};
+use controller::model::dynamics::{bias_of, mass_matrix_of, robot_bodies};
 use controller::model::grasp::decompose;
 pub use controller::model::grasp::GraspLoads;
 use controller::model::kinematics::{cross, perp, rotate_by, unrotate_by, Kinematics, TargetFrame};
@@ -142,8 +142,8 @@ pub struct Plant {
     zd: ChainVector<f64>,
     t: f64,
     last: Option<Acceleration>,
-    /// The lock metric at `z`, once factored (by the projection).
-    metric: Option<LockMetric>,
+    /// The frames and the lock metric at `z`, once evaluated (by the projection).
+    at_z: Option<AtConfiguration>,
     /// The dynamics at `(z, z')` under these torques, evaluated by [`Plant::grasp_loads`]:
     /// the next step's first evaluation is the same one, and reuses it.
     pending: Option<([f64; 7], Acceleration)>,
@@ -155,6 +155,21 @@ pub struct Plant {
 struct Frames {
     robot: Kinematics<f64>,
     target: TargetFrame<f64>,
+}
+
+/// What depends on the configuration only, evaluated once at `z` by the projection and
+/// reused by the next step's first evaluation there.
+#[derive(Clone, Debug)]
+struct AtConfiguration {
+    frames: Frames,
+    metric: LockMetric,
+}
+
+impl AtConfiguration {
+    fn new(p: &Params<f64>, frames: Frames) -> Result<Self, PlantError> {
+        let metric = frames.metric(p)?;
+        Ok(Self { frames, metric })
+    }
 }
 
 impl Frames {
@@ -172,7 +187,7 @@ impl Frames {
 
     /// The lock metric here (the velocities do not enter).
     fn metric(&self, p: &Params<f64>) -> Result<LockMetric, PlantError> {
-        let mass = free_floating_of(p, &self.robot, &RobotVector::zeros()).mass;
+        let mass = mass_matrix_of(p, &self.robot);
         let a = lock_jacobian_of(p, &self.robot, &self.target, &ChainVector::zeros()).jacobian;
         LockMetric::new(p, &mass, &a)
     }
@@ -211,10 +226,10 @@ impl Plant {
 
         let mut plant = Self::unprojected(config, z, zd);
         let before = plant.invariants();
-        let metric = Frames::new(p, &z).metric(p)?;
-        let (dv, impulse) = metric.correction(&(metric.a * zd));
+        let at_z = AtConfiguration::new(p, Frames::new(p, &z))?;
+        let (dv, impulse) = at_z.metric.correction(&(at_z.metric.a * zd));
         plant.zd -= dv;
-        plant.metric = Some(metric);
+        plant.at_z = Some(at_z);
         let after = plant.invariants();
         let corr = closed.fixed_rows::<3>(6) - q.fixed_rows::<3>(6);
         Ok((
@@ -249,7 +264,7 @@ impl Plant {
             zd,
             t: 0.0,
             last: None,
-            metric: None,
+            at_z: None,
             pending: None,
         }
     }
@@ -357,28 +372,37 @@ impl Plant {
         self.evaluate(z, zd, tau, None)
     }
 
-    /// [`Plant::acceleration`], with the lock metric at `z` if it is already factored.
+    /// [`Plant::acceleration`], with the frames and the lock metric at `z` if they are
+    /// already evaluated.
     fn evaluate(
         &self,
         z: &ChainVector<f64>,
         zd: &ChainVector<f64>,
         tau: &[f64; 7],
-        metric: Option<&LockMetric>,
+        at_z: Option<&AtConfiguration>,
     ) -> Result<Acceleration, PlantError> {
         let p = &self.config.params;
-        let frames = Frames::new(p, z);
-        let ff = free_floating_of(p, &frames.robot, &zd.fixed_rows::<9>(0).into_owned());
+        let fresh_frames;
+        let frames = match at_z {
+            Some(known) => &known.frames,
+            None => {
+                fresh_frames = Frames::new(p, z);
+                &fresh_frames
+            }
+        };
+        let bias = bias_of(p, &frames.robot, &zd.fixed_rows::<9>(0).into_owned());
         let lock = lock_jacobian_of(p, &frames.robot, &frames.target, zd);
         let factored;
-        let metric = match metric {
-            Some(m) => m,
+        let metric = match at_z {
+            Some(known) => &known.metric,
             None => {
-                factored = LockMetric::new(p, &ff.mass, &lock.jacobian)?;
+                let mass = mass_matrix_of(p, &frames.robot);
+                factored = LockMetric::new(p, &mass, &lock.jacobian)?;
                 &factored
             }
         };
-        let contact = self.contact_at(&frames, z, zd);
-        let mut rhs = self.contact_force(&frames, z, &contact);
+        let contact = self.contact_at(frames, z, zd);
+        let mut rhs = self.contact_force(frames, z, &contact);
         for (i, t) in tau.iter().enumerate() {
             rhs[2 + i] += t;
         }
@@ -387,7 +411,7 @@ impl Plant {
                 rhs[3 + j] += self.config.friction.torque(j, zd[3 + j]);
             }
         }
-        rhs.fixed_rows_mut::<9>(0).sub_assign(&ff.bias);
+        rhs.fixed_rows_mut::<9>(0).sub_assign(&bias);
         let free = metric.mass_solve(&rhs);
         let lambda = -metric.s_solve(&(lock.bias + metric.a * free));
         let zdd = free + metric.minv_at(&lambda);
@@ -415,9 +439,9 @@ impl Plant {
             self.z -= frames.metric(&p)?.correction(&g).0;
             frames = Frames::new(&p, &self.z);
         }
-        let metric = frames.metric(&p)?;
-        self.zd -= metric.correction(&(metric.a * self.zd)).0;
-        self.metric = Some(metric);
+        let at_z = AtConfiguration::new(&p, frames)?;
+        self.zd -= at_z.metric.correction(&(at_z.metric.a * self.zd)).0;
+        self.at_z = Some(at_z);
         Ok(())
     }
 
@@ -429,7 +453,7 @@ impl Plant {
         let acc = match self.pending {
             Some((t, acc)) if t == *tau => acc,
             _ => {
-                let acc = self.evaluate(&self.z, &self.zd, tau, self.metric.as_ref())?;
+                let acc = self.evaluate(&self.z, &self.zd, tau, self.at_z.as_ref())?;
                 self.pending = Some((*tau, acc));
                 acc
             }
@@ -452,11 +476,12 @@ impl Plant {
         let h = duration / f64::from(n);
         for _ in 0..n {
             let (z0, v0) = (self.z, self.zd);
-            // The metric depends on the configuration only: the projection's serves k1,
-            // and k1 itself may already be evaluated (by `grasp_loads`, same state).
+            // The frames and the metric depend on the configuration only: the
+            // projection's serve k1, and k1 itself may already be evaluated (by
+            // `grasp_loads`, same state).
             let k1 = match self.pending.take() {
                 Some((t, acc)) if t == *tau => acc,
-                _ => self.evaluate(&z0, &v0, tau, self.metric.as_ref())?,
+                _ => self.evaluate(&z0, &v0, tau, self.at_z.as_ref())?,
             };
             let (z1, v1) = (z0 + v0 * (h / 2.0), v0 + k1.zdd * (h / 2.0));
             let k2 = self.acceleration(&z1, &v1, tau)?;
