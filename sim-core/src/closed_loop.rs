@@ -227,7 +227,7 @@ pub fn fly_each(
     for k in 0..=steps {
         let t = k as f64 * dt;
         let (q, qd) = (plant.q(), plant.qd());
-        let contact = plant.contact(plant.z(), plant.zd());
+        let contact = plant.contact_now();
         let fe_meas = force_sensor.read(contact.force);
         let true_x: [f64; 4] = task_vector(&config.params, &q).into();
         let (exchanged, fe_meas) = match suite.as_mut() {

@@ -115,11 +115,17 @@ pub fn mass_matrix_of<T: Real>(p: &Params<T>, kin: &Kinematics<T>) -> RobotMatri
     for side in [Side::Left, Side::Right] {
         let frame = kin.arm(side);
         let mut block = SMatrix::<T, 6, 6>::zeros();
-        for k in 1..=3 {
+        // Link k moves with x0, y0, th0 and joints 1..k: its rows are zero past 3 + k.
+        // Three calls with constant `k` rather than a loop, so that each `add_body` is
+        // unrolled over its own block size.
+        let mut add_link = |k: usize| {
             let link = &p.links[side.first_link() + k - 1];
             let (_, [vx, vy, jw]) = link_rows(p, frame, k);
-            add_body(&mut block, link.mass, &vx, &vy, link.inertia, &jw);
-        }
+            add_body(&mut block, 3 + k, link.mass, &vx, &vy, link.inertia, &jw);
+        };
+        add_link(1);
+        add_link(2);
+        add_link(3);
         let coords = arm_coordinates(side);
         for (a, &ca) in coords.iter().enumerate() {
             for (b, &cb) in coords.iter().enumerate().take(a + 1) {
@@ -154,20 +160,25 @@ pub fn bias_of<T: Real>(p: &Params<T>, kin: &Kinematics<T>, qd: &RobotVector<T>)
 
 /// `m += a (x x^T + y y^T) + b w w^T` on the lower triangle (mirrored once when the sum
 /// is complete): one planar body's contribution, `m Jv^T Jv + I Jw^T Jw`, from its two
-/// linear rows `x`, `y` and its angular row `w`, in one pass over the entries.
-#[inline]
+/// linear rows `x`, `y` and its angular row `w`, in one pass over the entries. The rows are
+/// zero past their first `active` entries, so only the leading `active x active` block
+/// changes (the skipped terms are exact zeros: the sum is the same to the bit).
+#[inline(always)]
 pub(crate) fn add_body<T: Real, const N: usize>(
     m: &mut SMatrix<T, N, N>,
+    active: usize,
     a: T,
     x: &SVector<T, N>,
     y: &SVector<T, N>,
     b: T,
     w: &SVector<T, N>,
 ) {
-    // Constant trip counts with `i, j < N` from the ranges: unrolled, no bounds checks left.
-    for j in 0..N {
+    // Trip counts bounded by `N` (`active` is a constant of the unrolled caller), `i, j < N`
+    // from the ranges: no bounds checks left.
+    let n = active.min(N);
+    for j in 0..n {
         let (xj, yj, wj) = (a * x[j], a * y[j], b * w[j]);
-        for i in j..N {
+        for i in j..n {
             m[(i, j)] += x[i] * xj + y[i] * yj + w[i] * wj;
         }
     }

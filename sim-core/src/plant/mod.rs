@@ -315,6 +315,15 @@ impl Plant {
         self.contact_at(&Frames::new(&self.config.params, z), z, zd)
     }
 
+    /// Contact of the plug with the jack now ([`Plant::contact`] at `(z, z')`, from the
+    /// frames the projection evaluated there).
+    pub fn contact_now(&self) -> Contact {
+        match &self.at_z {
+            Some(known) => self.contact_at(&known.frames, &self.z, &self.zd),
+            None => self.contact(&self.z, &self.zd),
+        }
+    }
+
     fn contact_at(&self, frames: &Frames, z: &ChainVector<f64>, zd: &ChainVector<f64>) -> Contact {
         let p = &self.config.params;
         let env = &self.config.environment;
@@ -524,7 +533,7 @@ impl Plant {
             Vector2::new(qtd.x, qtd.y),
             qtd.z,
         );
-        let c = self.contact(&self.z, &self.zd);
+        let c = self.contact_now();
         let potential = self.config.environment.potential(c.depth);
         Invariants {
             linear: [linear.x, linear.y],
