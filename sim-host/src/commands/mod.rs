@@ -2,6 +2,7 @@
 pub mod drift;
 pub mod model;
 pub mod run;
+pub mod trace_thread;
 
 /// Parses a comma-separated list of exactly `N` finite numbers.
 pub fn parse_vector<const N: usize>(

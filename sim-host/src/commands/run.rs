@@ -1,8 +1,6 @@
 //! `sim-host run` and `sim-host compare`: the paper's mission in closed loop, and the files
 //! it writes (`summary.json`, `trace.csv`, figures).
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 use controller::{Controller, LawKind};
@@ -18,7 +16,8 @@ use sim_core::endpoint::{Endpoint, InProcess, InProcessF32};
 use sim_core::link::LinkOptions;
 use sim_core::scenario::Scenario;
 use sim_core::summary::{summarize, RunStatus, StepCost};
-use sim_core::trace::TraceWriter;
+
+use super::trace_thread::TraceThread;
 
 /// A progress bar on stderr for long runs (hidden when stderr is not a terminal or when
 /// `quiet`).
@@ -201,9 +200,8 @@ fn fly_streaming(
 ) -> Result<(Finished, Ending, Option<ResultsError>), Failure> {
     let law = scenario.controller.law;
     let path = dir.join("trace.csv");
-    let file = File::create(&path).map_err(ResultsError::io(&path))?;
-    let mut trace = TraceWriter::with_columns(BufWriter::new(file), scenario.flight.enabled)
-        .map_err(ResultsError::io(&path))?;
+    let mut trace =
+        TraceThread::create(&path, scenario.flight.enabled).map_err(ResultsError::io(&path))?;
     let bar = progress(quiet, law_name(law));
     let mut lost: Option<std::io::Error> = None;
     let flight = fly_observed(scenario, endpoint, |k, n, row| {
@@ -236,11 +234,7 @@ fn fly_streaming(
     bar.finish_and_clear();
     let ending = flight.ending;
     if lost.is_none() {
-        let flushed = trace
-            .finish()
-            .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
-            .and_then(|f| f.sync_all());
-        if let Err(e) = flushed {
+        if let Err(e) = trace.finish() {
             lost = Some(e);
         }
     }

@@ -21,6 +21,7 @@ use std::sync::OnceLock;
 
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
+use rayon::prelude::*;
 
 use sim_core::trace::TraceRow;
 
@@ -114,11 +115,57 @@ pub(crate) fn draw_err<E: fmt::Display>(e: E) -> PlotError {
     PlotError::Draw(e.to_string())
 }
 
+/// One figure of [`write_figures`].
+#[derive(Clone, Copy, Debug)]
+enum Figure {
+    Task,
+    Joints,
+    ForceTorques,
+    Errors,
+    Grasp,
+    Navigation,
+}
+
+impl Figure {
+    /// The title drawn above the figure.
+    fn title(self) -> &'static str {
+        match self {
+            Figure::Task => "Fig. 2  Task space: carrier attitude and plug pose vs planned trajectory Xd (angles in deg)",
+            Figure::Joints => "Fig. 3  Joint angles of the left (θ1-θ3) and right (θ4-θ6) arms",
+            Figure::ForceTorques => "Fig. 4  Contact force and joint torques",
+            Figure::Errors => "Fig. 5  Tracking errors |e| = |X - Xc| (log scale) against the prescribed funnel, motors enabled",
+            Figure::Grasp => "Fig. 6  Grasp loads: internal force and moment, each gripper's load against its rating",
+            Figure::Navigation => "Fig. 7  Navigation: the estimate against the plant's truth (flight sensor suite)",
+        }
+    }
+
+    fn draw(
+        self,
+        a: &Area,
+        runs: &Runs,
+        kappa: ([f64; 4], [f64; 4]),
+        rating: (f64, f64),
+    ) -> Result<(), PlotError> {
+        match self {
+            Figure::Task => fig2(a, runs),
+            Figure::Joints => fig3(a, runs),
+            Figure::ForceTorques => fig4(a, runs),
+            Figure::Errors => fig5(a, runs, kappa),
+            Figure::Grasp => grasp::fig6(a, runs, rating),
+            Figure::Navigation => navigation::fig7(a, runs),
+        }
+    }
+}
+
 /// Writes fig2_task.png, fig3_joints.png, fig4_force_torques.png, fig5_errors.png and
 /// fig6_grasp.png (and [`NAV_FILE`] when the primary run flew the flight sensor suite)
 /// into `dir` (created if missing) and returns their paths. `kappa` =
 /// (kappa_lo, kappa_hi) funnel bound factors per component; `rating` the grippers' force
 /// and moment rating (N, N m).
+///
+/// The figures are independent: they are drawn and encoded in parallel (rayon's pool),
+/// each into its own file; every one is attempted, and the first error in file order is
+/// the one returned.
 pub fn write_figures(
     dir: &Path,
     primary: &Series,
@@ -129,40 +176,29 @@ pub fn write_figures(
     ensure_font()?;
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.to_path_buf(), e))?;
     let runs = Runs::new(primary, secondary);
-    let mut paths: Vec<PathBuf> = FILES.iter().map(|f| dir.join(f)).collect();
-    render(
-        &paths[0],
-        "Fig. 2  Task space: carrier attitude and plug pose vs planned trajectory Xd (angles in deg)",
-        |a| fig2(a, &runs),
-    )?;
-    render(
-        &paths[1],
-        "Fig. 3  Joint angles of the left (θ1-θ3) and right (θ4-θ6) arms",
-        |a| fig3(a, &runs),
-    )?;
-    render(&paths[2], "Fig. 4  Contact force and joint torques", |a| {
-        fig4(a, &runs)
-    })?;
-    render(
-        &paths[3],
-        "Fig. 5  Tracking errors |e| = |X - Xc| (log scale) against the prescribed funnel, motors enabled",
-        |a| fig5(a, &runs, kappa),
-    )?;
-    render(
-        &paths[4],
-        "Fig. 6  Grasp loads: internal force and moment, each gripper's load against its rating",
-        |a| grasp::fig6(a, &runs, rating),
-    )?;
+    let mut jobs: Vec<(Figure, PathBuf)> = [
+        Figure::Task,
+        Figure::Joints,
+        Figure::ForceTorques,
+        Figure::Errors,
+        Figure::Grasp,
+    ]
+    .into_iter()
+    .zip(FILES.iter().map(|f| dir.join(f)))
+    .collect();
     if navigation::flown(primary.rows) {
-        let path = dir.join(NAV_FILE);
-        render(
-            &path,
-            "Fig. 7  Navigation: the estimate against the plant's truth (flight sensor suite)",
-            |a| navigation::fig7(a, &runs),
-        )?;
-        paths.push(path);
+        jobs.push((Figure::Navigation, dir.join(NAV_FILE)));
     }
-    Ok(paths)
+    let drawn: Vec<Result<(), PlotError>> = jobs
+        .par_iter()
+        .map(|(figure, path)| {
+            render(path, figure.title(), |a| {
+                figure.draw(a, &runs, kappa, rating)
+            })
+        })
+        .collect();
+    drawn.into_iter().collect::<Result<(), PlotError>>()?;
+    Ok(jobs.into_iter().map(|(_, path)| path).collect())
 }
 
 /// Registers DejaVu Sans (regular and bold) once per process.
