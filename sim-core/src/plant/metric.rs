@@ -134,8 +134,8 @@ pub(super) struct LockMetric {
     robot: ArmCholesky,
     /// `1/mt, 1/mt, 1/It`.
     target_inv: Vector3<f64>,
-    /// `A = [A_q, A_t]`.
-    pub(super) a: SMatrix<f64, 6, 12>,
+    /// `A_t`, the target's columns of `A = [A_q, A_t]`.
+    a_t: SMatrix<f64, 6, 3>,
     /// `W_L`, `W_R`.
     w_arm: [Matrix3<f64>; 2],
     /// `V_L`, `V_R`.
@@ -169,7 +169,7 @@ impl LockMetric {
             lower_solve(&robot.carrier, carrier_t - robot.coupling[s] * w_arm[s])
         };
         let w_carrier = [w_carrier_of(0), w_carrier_of(1)];
-        let a_t = a.fixed_view::<6, 3>(0, 9);
+        let a_t = a.fixed_view::<6, 3>(0, 9).into_owned();
         let mut s = a_t * Matrix3::from_diagonal(&target_inv) * a_t.transpose();
         for i in 0..2 {
             for j in 0..2 {
@@ -184,7 +184,7 @@ impl LockMetric {
         Ok(Self {
             robot,
             target_inv,
-            a: *a,
+            a_t,
             w_arm,
             w_carrier,
             s: s.cholesky().ok_or(PlantError::Singular)?,
@@ -212,7 +212,7 @@ impl LockMetric {
             &(self.w_carrier[0] * ml + self.w_carrier[1] * mr),
         );
         let robot = self.robot.backward(&w_mu);
-        let target = self.a.fixed_view::<6, 3>(0, 9).tr_mul(mu);
+        let target = self.a_t.tr_mul(mu);
         self.chain(&from_blocks(&robot), &target)
     }
 
@@ -286,7 +286,7 @@ mod tests {
         let metric = LockMetric::new(&p, &m9.mass, &lock.jacobian).unwrap();
         let rhs = ChainVector::from_fn(|i, _| 10.0 * ((i as f64) * 1.3).cos());
         let free = metric.mass_solve(&rhs);
-        let lambda = -metric.s_solve(&(lock.bias + metric.a * free));
+        let lambda = -metric.s_solve(&(lock.bias + lock.jacobian * free));
         let zdd = free + metric.minv_at(&lambda);
 
         // The same system as one dense 18x18 LU solve.

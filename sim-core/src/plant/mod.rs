@@ -18,7 +18,7 @@ use controller::model::grasp::decompose;
 pub use controller::model::grasp::GraspLoads;
 use controller::model::kinematics::{cross, perp, rotate_by, unrotate_by, Kinematics, TargetFrame};
 use controller::model::{Params, RobotVector, TargetVector};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SMatrix, Vector2, Vector3};
 use serde::Serialize;
 use std::ops::SubAssign;
 
@@ -162,13 +162,16 @@ struct Frames {
 #[derive(Clone, Debug)]
 struct AtConfiguration {
     frames: Frames,
+    /// The lock Jacobian `A`.
+    a: SMatrix<f64, 6, 12>,
     metric: LockMetric,
 }
 
 impl AtConfiguration {
     fn new(p: &Params<f64>, frames: Frames) -> Result<Self, PlantError> {
-        let metric = frames.metric(p)?;
-        Ok(Self { frames, metric })
+        let a = frames.lock_jacobian(p);
+        let metric = frames.metric(p, &a)?;
+        Ok(Self { frames, a, metric })
     }
 }
 
@@ -185,11 +188,14 @@ impl Frames {
         self.robot.left.axis[0]
     }
 
-    /// The lock metric here (the velocities do not enter).
-    fn metric(&self, p: &Params<f64>) -> Result<LockMetric, PlantError> {
-        let mass = mass_matrix_of(p, &self.robot);
-        let a = lock_jacobian_of(p, &self.robot, &self.target, &ChainVector::zeros()).jacobian;
-        LockMetric::new(p, &mass, &a)
+    /// The lock Jacobian `A` here (the velocities do not enter).
+    fn lock_jacobian(&self, p: &Params<f64>) -> SMatrix<f64, 6, 12> {
+        lock_jacobian_of(p, &self.robot, &self.target, &ChainVector::zeros()).jacobian
+    }
+
+    /// The lock metric here, from `A` here.
+    fn metric(&self, p: &Params<f64>, a: &SMatrix<f64, 6, 12>) -> Result<LockMetric, PlantError> {
+        LockMetric::new(p, &mass_matrix_of(p, &self.robot), a)
     }
 }
 
@@ -227,7 +233,7 @@ impl Plant {
         let mut plant = Self::unprojected(config, z, zd);
         let before = plant.invariants();
         let at_z = AtConfiguration::new(p, Frames::new(p, &z))?;
-        let (dv, impulse) = at_z.metric.correction(&(at_z.metric.a * zd));
+        let (dv, impulse) = at_z.metric.correction(&(at_z.a * zd));
         plant.zd -= dv;
         plant.at_z = Some(at_z);
         let after = plant.invariants();
@@ -422,7 +428,7 @@ impl Plant {
         }
         rhs.fixed_rows_mut::<9>(0).sub_assign(&bias);
         let free = metric.mass_solve(&rhs);
-        let lambda = -metric.s_solve(&(lock.bias + metric.a * free));
+        let lambda = -metric.s_solve(&(lock.bias + lock.jacobian * free));
         let zdd = free + metric.minv_at(&lambda);
         if !(zdd.iter().chain(lambda.iter()).all(|v| v.is_finite())) {
             return Err(PlantError::Singular);
@@ -445,11 +451,12 @@ impl Plant {
             if g.amax() < 1e-14 {
                 break;
             }
-            self.z -= frames.metric(&p)?.correction(&g).0;
+            let a = frames.lock_jacobian(&p);
+            self.z -= frames.metric(&p, &a)?.correction(&g).0;
             frames = Frames::new(&p, &self.z);
         }
         let at_z = AtConfiguration::new(&p, frames)?;
-        self.zd -= at_z.metric.correction(&(at_z.metric.a * self.zd)).0;
+        self.zd -= at_z.metric.correction(&(at_z.a * self.zd)).0;
         self.at_z = Some(at_z);
         Ok(())
     }
