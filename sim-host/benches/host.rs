@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the host at the speed of its flight (docs/PERFORMANCE.md): the
 //! 25 s paper mission as a campaign flies it (summarized as it goes, no rows kept) and as
-//! `sim-host run` does (rows kept, trace.csv written, summary, the four figures). Run:
+//! `sim-host run` does (rows kept, trace.csv written on its writer thread, summary, the
+//! figures drawn in parallel). Run:
 //! `cargo bench -p sim-host --bench host`; the real-time factor is 25 s / the time.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -12,7 +13,7 @@ use sim_core::closed_loop::{fly_each, fly_observed, Verdict};
 use sim_core::endpoint::InProcess;
 use sim_core::scenario::Scenario;
 use sim_core::summary::{summarize, Summarizer};
-use sim_core::trace::TraceWriter;
+use sim_host::commands::trace_thread::TraceThread;
 use sim_host::results::{write_figures, Finished};
 
 fn host(c: &mut Criterion) {
@@ -39,8 +40,8 @@ fn host(c: &mut Criterion) {
     g.bench_function("run: 25 s mission, trace.csv, summary and figures", |b| {
         b.iter(|| {
             let mut ep = InProcess(Controller::new(s.controller).unwrap());
-            let file = std::fs::File::create(dir.join("trace.csv")).unwrap();
-            let mut trace = TraceWriter::new(std::io::BufWriter::new(file)).unwrap();
+            // As `sim-host run` writes it: formatted on the writer thread.
+            let mut trace = TraceThread::create(&dir.join("trace.csv"), false).unwrap();
             let flight = fly_observed(&s, &mut ep, |_, _, row| {
                 trace.row(row).unwrap();
                 Verdict::Continue
