@@ -23,6 +23,9 @@ pub fn push(out: &mut Vec<u8>, x: f64, buf: &mut ryu::Buffer) {
         return;
     }
     let text = buf.format_finite(x).as_bytes();
+    if push_positional(out, x, text) {
+        return;
+    }
     let (negative, text) = match text.split_first() {
         Some((b'-', rest)) => (true, rest),
         _ => (false, text),
@@ -86,6 +89,70 @@ pub fn push(out: &mut Vec<u8>, x: f64, buf: &mut ryu::Buffer) {
     render(out, d, point);
 }
 
+/// The common case, without taking the digits apart: `ryu` wrote positional notation (no
+/// exponent, no trailing zero after the point but its `.0` on integers) and `x` cannot be
+/// a midpoint ([`may_be_tie`]), so `core::fmt`'s text is `ryu`'s without the `.0`. Writes
+/// nothing and returns false otherwise (then [`push`] takes the digits apart).
+fn push_positional(out: &mut Vec<u8>, x: f64, text: &[u8]) -> bool {
+    let body = text.strip_prefix(b"-").unwrap_or(text);
+    if body.contains(&b'e') {
+        return false;
+    }
+    let Some(dot) = body.iter().position(|&c| c == b'.') else {
+        return false;
+    };
+    let (int, frac) = (&body[..dot], &body[dot + 1..]);
+    let integer = frac == b"0";
+    if frac.is_empty() || (!integer && frac.ends_with(b"0")) {
+        return false;
+    }
+    // The digits' count and the point, as `push` finds them: the value is 0.d * 10^point.
+    let (len, point) = if int == b"0" {
+        let zeros = frac.iter().take_while(|&&c| c == b'0').count();
+        (frac.len() - zeros, -(zeros as i32))
+    } else if integer {
+        let trailing = int.iter().rev().take_while(|&&c| c == b'0').count();
+        (int.len() - trailing, int.len() as i32)
+    } else {
+        (int.len() + frac.len(), int.len() as i32)
+    };
+    if len == 0 || may_be_tie(x.abs(), len, point) {
+        return false;
+    }
+    let keep = if integer { text.len() - 2 } else { text.len() };
+    out.extend_from_slice(&text[..keep]);
+    true
+}
+
+/// Whether [`is_upper_tie`] can hold for digits of length `len` with this point: false
+/// when the midpoint's exponent is not `x`'s binary exponent (almost every value).
+fn may_be_tie(x: f64, len: usize, point: i32) -> bool {
+    if len > 17 {
+        return false;
+    }
+    match odd_significand(x) {
+        Some((_, e)) => e == point - len as i32 - 1,
+        None => false,
+    }
+}
+
+/// `x = m 2^e` with `m` odd (`None` for zero).
+fn odd_significand(x: f64) -> Option<(u64, i32)> {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return None;
+    }
+    let zeros = m.trailing_zeros();
+    Some((m >> zeros, e + zeros as i32))
+}
+
 /// Writes 0.d * 10^point in positional notation.
 fn render(out: &mut Vec<u8>, d: &[u8], point: i32) {
     let len = d.len() as i32;
@@ -128,20 +195,9 @@ fn is_upper_tie(x: f64, d: &[u8], point: i32) -> bool {
     if d.len() > 17 {
         return false;
     }
-    let bits = x.to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    let fraction = bits & ((1u64 << 52) - 1);
-    let (mut m, mut e) = if biased == 0 {
-        (fraction, -1074)
-    } else {
-        (fraction | (1u64 << 52), biased - 1075)
-    };
-    if m == 0 {
+    let Some((m, e)) = odd_significand(x) else {
         return false;
-    }
-    let zeros = m.trailing_zeros();
-    m >>= zeros;
-    e += zeros as i32;
+    };
     let q = point - d.len() as i32 - 1;
     if e != q {
         return false;
