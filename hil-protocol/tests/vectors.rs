@@ -73,27 +73,27 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
             "Hello",
             0,
             Message::Hello(Hello {
-                protocol_version: 3,
+                protocol_version: 4,
                 role: Role::Host,
                 capabilities: 0b111,
                 build_id: 0xDEAD_BEEF,
                 dictionary: Some(0x1234_5678),
             }),
             HELLO,
-            "version 3, role host, capabilities `0b111`, build_id `0xDEADBEEF`, dictionary `0x12345678`",
+            "version 4, role host, capabilities `0b111`, build_id `0xDEADBEEF`, dictionary `0x12345678`",
         ),
         (
             "HelloAck",
             0,
             Message::HelloAck(Hello {
-                protocol_version: 3,
+                protocol_version: 4,
                 role: Role::Controller,
                 capabilities: 0b011,
                 build_id: 0x0102_0304,
                 dictionary: Some(0x1234_5678),
             }),
             HELLO_ACK,
-            "version 3, role controller, capabilities `0b011`, build_id `0x01020304`, dictionary `0x12345678`",
+            "version 4, role controller, capabilities `0b011`, build_id `0x01020304`, dictionary `0x12345678`",
         ),
         (
             "ConfigSet",
@@ -282,8 +282,8 @@ fn vectors() -> Vec<(&'static str, u16, Message, &'static str, &'static str)> {
     ]
 }
 
-const HELLO: &str = "03040101020e0403010701010defbeadde7856341279e9360500";
-const HELLO_ACK: &str = "03040201020e0403020301010d04030201785634120a148bf600";
+const HELLO: &str = "03040101020e0404010701010defbeadde785634125a35ceac00";
+const HELLO_ACK: &str = "03040201020e0404020301010d040302017856341229c8735f00";
 const CONFIG_SET: &str = "04041001020a0301010101010101010640314a672600";
 const CONFIG_SET_BATCH: &str = "04041102021504020201010101010105f83f0301010101010107d0bf6c4f07c600";
 const CONFIG_COMMIT: &str = "04041203020202030513d3545e00";
