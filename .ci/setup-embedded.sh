@@ -16,7 +16,17 @@ if [ ${#need[@]} -gt 0 ]; then
     exit 1
   fi
   apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
+  # A machine may come with a newer qemu-utils (qemu-img from bookworm-backports, 10.x)
+  # that Breaks Debian's qemu-system-common 7.2: apt then refuses the whole install. This
+  # project uses no qemu-img; it takes qemu-utils at the version of the QEMU it installs.
+  pin=()
+  qemu=$(apt-cache policy qemu-system-arm | awk '/Candidate:/ {print $2}')
+  have=$(dpkg-query -W -f='${Status} ${Version}' qemu-utils 2>/dev/null | awk '/install ok installed/ {print $4}')
+  if [ -n "$have" ] && [ -n "$qemu" ] && [ "$have" != "$qemu" ]; then
+    echo "setup-embedded: qemu-utils $have -> $qemu (the version of qemu-system-arm)"
+    pin=(--allow-downgrades "qemu-utils=$qemu")
+  fi
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" "${pin[@]}"
 fi
 # The host-side decoder of the firmware's defmt log.
 if ! command -v defmt-print >/dev/null; then
