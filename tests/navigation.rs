@@ -1,8 +1,9 @@
 //! The flight sensor suite and the navigation filter in closed loop (issue 18): the
 //! default mission on the suite at nominal grades meets every claim on the plant's true
-//! state; the closed chain and the docking motion make the encoder offsets observable
-//! (recovered without the camera); the attitude filter is consistent with its covariance;
-//! the four faults are survived, flagged and counted.
+//! state; the docking camera makes the encoder offsets observable (the closed chain alone
+//! does not in this mission, and the filter stays consistent about it); the attitude
+//! filter is consistent with its covariance; the four faults are survived, flagged and
+//! counted.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use controller::nav::NavFlags;
@@ -16,9 +17,13 @@ use sim_core::world::sensors::encoders::{EncoderBurst, Frozen};
 use sim_core::world::sensors::gyro::BiasStep;
 use sim_core::world::sensors::star_tracker::Burst;
 
+/// The shipped nominal flight scenario (`sim-host/scenarios/flight-nominal.toml`: the
+/// suite at its nominal grades, the shaped start), changed by `f`.
 fn flight(f: impl FnOnce(&mut Scenario)) -> Scenario {
-    let mut s = Scenario::default();
-    s.flight.enabled = true;
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../sim-host/scenarios/flight-nominal.toml");
+    let mut s = Scenario::load(&path).unwrap();
+    assert!(s.flight.enabled && s.controller.actuators.shaped_start);
     f(&mut s);
     s
 }
@@ -66,8 +71,7 @@ fn the_default_mission_on_the_flight_suite_meets_every_claim() {
 }
 
 #[test]
-#[ignore = "known defect (REPORT-navigation.md): the offset filter locks in on the closure's correlated rows in stage 1 and the explicit +-1e-4 pattern is not recovered"]
-fn the_camera_recovers_the_left_arm_offsets_and_the_closure_alone_does_not_yet() {
+fn the_camera_recovers_the_offsets_and_the_closure_alone_stays_consistent() {
     let offsets = [1e-4, -1e-4, 1e-4, -1e-4, 1e-4, -1e-4];
     let fly_with = |camera: bool| {
         let s = flight(|s| {
@@ -75,8 +79,8 @@ fn the_camera_recovers_the_left_arm_offsets_and_the_closure_alone_does_not_yet()
             s.flight.encoders.offset = offsets;
             s.flight.encoders.offset_sigma = 0.0;
         });
-        let mut ep = InProcess(Controller::new(s.controller).unwrap());
-        let r = fly(&s, &mut ep, |_, _| {}).unwrap();
+        let (r, summary) = run(&s);
+        assert!(summary.all_pass(), "{}", summary.table());
         let n = r.rows.last().unwrap().nav.unwrap();
         let e: Vec<f64> = (0..6)
             .map(|j| n.estimate.offsets[j] - n.offsets[j])
@@ -85,18 +89,26 @@ fn the_camera_recovers_the_left_arm_offsets_and_the_closure_alone_does_not_yet()
             "camera {camera}: offset errors {e:?}, std {:?}",
             n.estimate.offset_std
         );
-        e
+        (e, n.estimate.offset_std)
     };
-    // With the camera: the left arm's offsets (the ones the plug pose depends on) to half
-    // their prior (1e-4 rad).
-    let e = fly_with(true);
-    for (j, e) in e.iter().take(3).enumerate() {
-        assert!(e.abs() < 5e-5, "offset {j}: error {e} rad");
+    // With the camera: all six to a fifth of their size (measured: within 8e-6 rad).
+    let (e, _) = fly_with(true);
+    for (j, e) in e.iter().enumerate() {
+        assert!(e.abs() < 2e-5, "offset {j}: error {e} rad");
     }
-    // The closure alone (docs/CONTROLLER.md, "Observability"): measured, not yet
-    // recovered in this mission; the errors stay near the offsets themselves.
-    let e = fly_with(false);
-    assert!(e.iter().all(|e| e.abs() < 2e-4), "{e:?}");
+    // The closure alone (docs/CONTROLLER.md, "Observability"): the docking motion does
+    // not make them observable, and the filter says so: its errors stay within three of
+    // its standard deviations, which stay near the prior (it neither learns nor locks in).
+    let (e, std) = fly_with(false);
+    for j in 0..6 {
+        assert!(
+            e[j].abs() < 3.0 * std[j],
+            "offset {j}: {} vs std {}",
+            e[j],
+            std[j]
+        );
+        assert!(std[j] > 2e-5, "offset {j}: std {} collapsed", std[j]);
+    }
 }
 
 #[test]

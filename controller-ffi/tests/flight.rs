@@ -34,7 +34,7 @@ fn flight_nominal() -> Scenario {
 /// builds it: every key of the table set from the Rust configuration.
 fn c_config(s: &Scenario) -> (dsr_config, NavConfig<f64>) {
     let mut cfg = s.controller;
-    cfg.nav = s.flight.nav_config(cfg.dt);
+    cfg.nav = s.flight.nav_config(&cfg.nav, cfg.dt);
     let mut c = core::mem::MaybeUninit::<dsr_config>::uninit();
     assert_eq!(unsafe { dsr_config_init(c.as_mut_ptr()) }, DSR_OK);
     let mut c = unsafe { c.assume_init() };

@@ -213,7 +213,9 @@ pub fn fly_each(
         )
     });
     if flight.enabled {
-        if let Err(e) = endpoint.configure_navigation(&flight.nav_config(dt)) {
+        if let Err(e) =
+            endpoint.configure_navigation(&flight.nav_config(&scenario.controller.nav, dt))
+        {
             return Err(RunError::Endpoint(e));
         }
     }

@@ -119,8 +119,13 @@ impl<T: Real> NavConfig<T> {
             star_stale_steps: 1000,
             star_reacquire: 5,
             encoder_noise: c(3e-6),
-            model_accel_noise: c(0.05),
-            model_accel_fraction: c(0.25),
+            // The joint trackers lean on the encoders, not on the model: with up to 5 ms
+            // of command delay, a 10 Hz carrier actuator and 14-bit encoders (the
+            // flight-sensors campaign) a model-led tracker lags the joint rates by about
+            // 90 deg at the loop's 12 Hz and the loop settles into a limit cycle
+            // (docs/CONTROLLER.md, "Navigation": 0.05 and 0.25 before).
+            model_accel_noise: c(4.0),
+            model_accel_fraction: c(2.0),
             model_accel_memory: c(0.03),
             actuator_bandwidth: c(60.0),
             free_accel_noise: c(0.5),
@@ -131,7 +136,11 @@ impl<T: Real> NavConfig<T> {
             offsets: true,
             offset_sigma: c(1e-4),
             offset_walk: c(1e-8),
-            closure_noise: [c(2e-5), c(2e-5)],
+            // The closure model's own error: its rows come at 1 kHz with errors correlated
+            // over many steps (quantization, the trackers' lag), so each is worth far
+            // less than its encoders' noise says (2e-5 before: 4,000 of 25,000 rows
+            // refused on the nominal mission, and the offsets locked in).
+            closure_noise: [c(1e-4), c(1e-4)],
             offset_gate: c(8.0),
             camera_noise: [c(2e-4), c(1e-3)],
             camera_latency: 50,

@@ -431,7 +431,7 @@ fn connect<T: Transport>(
     // The flight suite's navigation tuning goes up with the rest of the configuration.
     let mut config = scenario.controller;
     if scenario.flight.enabled {
-        config.nav = scenario.flight.nav_config(config.dt);
+        config.nav = scenario.flight.nav_config(&config.nav, config.dt);
     }
     let mut link = HostLink::new(
         name,

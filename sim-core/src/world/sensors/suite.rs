@@ -57,9 +57,10 @@ impl FlightConfig {
         Ok(())
     }
 
-    /// The navigation's tuning from the suite's datasheet figures.
-    pub fn nav_config(&self, dt: f64) -> NavConfig<f64> {
-        let mut n = NavConfig::nominal();
+    /// The navigation's tuning: the scenario's `controller.nav` (`base`: the model and
+    /// monitor settings) with the suite's datasheet figures in place of its sensor figures.
+    pub fn nav_config(&self, base: &NavConfig<f64>, dt: f64) -> NavConfig<f64> {
+        let mut n = *base;
         let g = &self.gyro;
         // Quantization of the angle increment adds white rate noise lsb / sqrt(12) / dt,
         // an equivalent angle random walk lsb / sqrt(12 dt).
@@ -73,11 +74,16 @@ impl FlightConfig {
         n.star_stale_steps = ((3.0 / s.rate) / dt).round() as u32;
         let e = &self.encoders;
         n.encoder_noise = e.noise_sigma().max(1e-7);
-        n.offset_sigma = e.offset_sigma.max(1e-6);
+        // The prior on the offsets: the calibration residual's size, the explicit part's
+        // RMS with the seeded draw's sigma (an explicit offset is not known to the filter).
+        let explicit = (e.offset.iter().map(|d| d * d).sum::<f64>() / 6.0).sqrt();
+        n.offset_sigma = explicit.hypot(e.offset_sigma).max(1e-6);
         // The closure residual: about 3 m of lever on the tracked angles' noise, and the
-        // angle sum of six encoders; at least a micrometre (the filter's own rounding).
+        // angle sum of six encoders, added in variance to the base's figure (the closure
+        // model's own error: correlated rows, geometry); at least a micrometre.
         let tracked = n.encoder_noise;
-        n.closure_noise = [(3.0 * tracked).max(1e-6), (6f64.sqrt() * tracked).max(1e-7)];
+        let own = [3.0 * tracked, 6f64.sqrt() * tracked];
+        n.closure_noise = core::array::from_fn(|i| base.closure_noise[i].hypot(own[i]).max(1e-6));
         let c = &self.camera;
         n.camera_noise = [c.noise_position.max(1e-6), c.noise_angle.max(1e-6)];
         n.camera_latency = ((c.latency / dt).round() as u32).max(1);
