@@ -352,3 +352,49 @@ correlation = [[1.0, 0.8], [0.8, 1.0]]
         "{e:?}"
     );
 }
+
+#[test]
+fn every_shipped_campaign_loads_and_draws_valid_scenarios() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // `*-base.toml` are the campaigns' base scenarios, loaded through them.
+        if !name.ends_with(".toml") || name.ends_with("-base.toml") {
+            continue;
+        }
+        let c = Campaign::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for i in 0..3 {
+            let (_, values, s) = c
+                .scenario(i)
+                .unwrap_or_else(|e| panic!("{name} run {i}: {e}"));
+            assert!(!values.is_empty(), "{name}: nothing dispersed");
+            s.validate()
+                .unwrap_or_else(|e| panic!("{name} run {i}: {e}"));
+            if name.contains("flight") {
+                assert!(s.flight.enabled || name.contains("actuators"), "{name}");
+            }
+        }
+        n += 1;
+    }
+    assert!(n >= 4, "{n} campaigns");
+}
+
+#[test]
+fn paper_dispersions_on_the_suite_map_the_sensor_draws_onto_it() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    let c = Campaign::load(&dir.join("paper-dispersions-flight.toml")).unwrap();
+    for i in 0..20 {
+        let (_, _, s) = c.scenario(i).unwrap();
+        assert!(s.flight.enabled && s.controller.actuators.shaped_start);
+        // One white-noise draw on every angle sensor, as `noise.angle` was.
+        assert_eq!(s.flight.encoders.noise, s.flight.star_tracker.noise);
+        assert!((1e-5..=1e-3).contains(&s.flight.star_tracker.noise));
+        assert!((3.16e-6..=3.16e-4).contains(&s.flight.gyro.arw));
+        // The left arm's offsets drawn, the right arm's none, no seeded draw beside them.
+        assert_eq!(s.flight.encoders.offset_sigma, 0.0);
+        assert!(s.flight.encoders.offset[..3].iter().all(|d| *d != 0.0));
+        assert!(s.flight.encoders.offset[3..].iter().all(|d| *d == 0.0));
+    }
+}

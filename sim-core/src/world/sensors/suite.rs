@@ -74,10 +74,11 @@ impl FlightConfig {
         n.star_stale_steps = ((3.0 / s.rate) / dt).round() as u32;
         let e = &self.encoders;
         n.encoder_noise = e.noise_sigma().max(1e-7);
-        // The prior on the offsets: the calibration residual's size, the explicit part's
-        // RMS with the seeded draw's sigma (an explicit offset is not known to the filter).
-        let explicit = (e.offset.iter().map(|d| d * d).sum::<f64>() / 6.0).sqrt();
-        n.offset_sigma = explicit.hypot(e.offset_sigma).max(1e-6);
+        // The prior on the offsets: the datasheet's calibration residual, at least the
+        // tuning's own (`base`): an explicit or dispersed offset is a realised error, which
+        // the filter is not told (a scenario with `offset_sigma = 0` and explicit offsets
+        // would otherwise tell it they are zero to a micro-radian).
+        n.offset_sigma = e.offset_sigma.max(base.offset_sigma).max(1e-6);
         // The closure residual: about 3 m of lever on the tracked angles' noise, and the
         // angle sum of six encoders, added in variance to the base's figure (the closure
         // model's own error: correlated rows, geometry); at least a micrometre.
