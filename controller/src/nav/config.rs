@@ -138,8 +138,9 @@ impl<T: Real> NavConfig<T> {
             offset_walk: c(1e-8),
             // The closure model's own error: its rows come at 1 kHz with errors correlated
             // over many steps (quantization, the trackers' lag), so each is worth far
-            // less than its encoders' noise says (2e-5 before: 4,000 of 25,000 rows
-            // refused on the nominal mission, and the offsets locked in).
+            // less than its encoders' noise says (docs/CONTROLLER.md "Encoder offsets":
+            // without it, a closure row was refused at 8,574 of the nominal flight's
+            // 25,000 steps).
             closure_noise: [c(1e-4), c(1e-4)],
             offset_gate: c(8.0),
             camera_noise: [c(2e-4), c(1e-3)],
