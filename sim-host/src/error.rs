@@ -243,6 +243,18 @@ pub enum CampaignError {
     },
     /// The campaign file is not TOML of the campaign's form.
     Parse(toml::de::Error),
+    /// A file named in `dispersions_from` is refused (why: `source`).
+    From {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: Box<CampaignError>,
+    },
+    /// `dispersions_from` names a file already in its own chain.
+    FromCycle(PathBuf),
+    /// A chain of `dispersions_from` longer than
+    /// [`crate::campaign::config::MAX_FROM_DEPTH`] files.
+    FromDepth(PathBuf),
     /// The base scenario is invalid (or an override of it).
     Base(ScenarioError),
     /// A scenario key refused (unknown, wrong type, bad index).
@@ -452,6 +464,20 @@ impl fmt::Display for CampaignError {
                 path.display()
             ),
             CampaignError::Parse(e) => write!(f, "campaign: {e}"),
+            CampaignError::From { path, source } => {
+                write!(f, "dispersions_from {}: {source}", path.display())
+            }
+            CampaignError::FromCycle(path) => write!(
+                f,
+                "dispersions_from {}: the file is already in its own chain (a cycle)",
+                path.display()
+            ),
+            CampaignError::FromDepth(path) => write!(
+                f,
+                "dispersions_from {}: more than {} files in the chain",
+                path.display(),
+                crate::campaign::config::MAX_FROM_DEPTH
+            ),
             CampaignError::Base(e) => write!(f, "{e}"),
             CampaignError::Key(e) => write!(f, "campaign: {e}"),
             CampaignError::Dispersion { key, problem } => {
@@ -585,6 +611,7 @@ impl std::error::Error for CampaignError {
         match self {
             CampaignError::Read { source, .. } => Some(source),
             CampaignError::Parse(e) => Some(e),
+            CampaignError::From { source, .. } => Some(source.as_ref()),
             CampaignError::Base(e) => Some(e),
             CampaignError::Key(e) => Some(e),
             CampaignError::Tree(e) => Some(e),

@@ -373,7 +373,9 @@ fn every_shipped_campaign_loads_and_draws_valid_scenarios() {
             s.validate()
                 .unwrap_or_else(|e| panic!("{name} run {i}: {e}"));
             if name.contains("flight") {
-                assert!(s.flight.enabled || name.contains("actuators"), "{name}");
+                // Only the campaigns over the full-state sensors leave the suite off.
+                let full_state = name.contains("actuators") || name.contains("ratings");
+                assert!(s.flight.enabled || full_state, "{name}");
             }
         }
         n += 1;
@@ -397,4 +399,98 @@ fn paper_dispersions_on_the_suite_map_the_sensor_draws_onto_it() {
         assert!(s.flight.encoders.offset[..3].iter().all(|d| *d != 0.0));
         assert!(s.flight.encoders.offset[3..].iter().all(|d| *d == 0.0));
     }
+}
+
+#[test]
+fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad_files() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    let load = |name: &str| Campaign::load(&dir.join(name)).unwrap();
+    let (paper, ratings) = (load("paper-dispersions.toml"), load("flight-ratings.toml"));
+    // flight-actuators.toml: the paper's dispersions, then the ratings, then its own (none).
+    let fa = load("flight-actuators.toml");
+    let mut want = paper.config.dispersion.clone();
+    want.extend(ratings.config.dispersion.iter().cloned());
+    assert_eq!(fa.config.dispersion, want);
+    assert_eq!(fa.config.correlated, paper.config.correlated);
+    assert_eq!(fa.config.tie, ratings.config.tie);
+    assert!(fa.config.dispersions_from.is_empty());
+    // Its own settings, not the named files'.
+    assert_eq!(fa.config.name, "flight actuators");
+    assert_eq!(fa.config.controllers, ["ppc", "pd"]);
+    assert!(fa.base.controller.torque_limit[0].is_finite());
+    // The effective campaign an output holds is whole: it names no other file.
+    let written = toml::to_string_pretty(&fa.config).unwrap();
+    assert!(!written.contains("dispersions_from"));
+    let again = Campaign::from_text(&written, &dir).unwrap();
+    assert_eq!(again.config.dispersion, fa.config.dispersion);
+    // flight.toml: the suite's dispersions and the ratings over the suite's base.
+    let flight = load("flight.toml");
+    let sensors = load("flight-sensors.toml");
+    assert_eq!(
+        flight.config.dispersion.len(),
+        sensors.config.dispersion.len() + ratings.config.dispersion.len()
+    );
+    for i in 0..5 {
+        let (_, _, s) = flight.scenario(i).unwrap();
+        assert!(s.flight.enabled);
+        assert_eq!(
+            s.controller.torque_limit[0],
+            s.actuators.carrier.motor.torque_limit
+        );
+        assert!((5.0..=20.0).contains(&s.controller.torque_limit[0]));
+    }
+
+    // Refusals, each naming the file.
+    let tmp = std::env::temp_dir().join(format!("dispersions-from-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let head = "name = \"t\"\nruns = 2\nseed = 1\nduration = 0.01\n";
+    let write = |name: &str, from: &str| {
+        std::fs::write(
+            tmp.join(name),
+            format!("{head}dispersions_from = [{from}]\n"),
+        )
+        .unwrap();
+    };
+    write("a.toml", "\"b.toml\"");
+    write("b.toml", "\"a.toml\"");
+    let e = Campaign::load(&tmp.join("a.toml")).unwrap_err();
+    assert!(
+        matches!(&e, CampaignError::FromCycle(p) if p.ends_with("a.toml")),
+        "{e:?}"
+    );
+    write("missing.toml", "\"nowhere.toml\"");
+    let e = Campaign::load(&tmp.join("missing.toml")).unwrap_err();
+    assert!(
+        matches!(&e, CampaignError::From { path, source }
+            if path.ends_with("nowhere.toml") && matches!(**source, CampaignError::Read { .. })),
+        "{e:?}"
+    );
+    std::fs::write(tmp.join("bad.toml"), "name = 3\n").unwrap();
+    write("parse.toml", "\"bad.toml\"");
+    let e = Campaign::load(&tmp.join("parse.toml")).unwrap_err();
+    assert!(
+        matches!(&e, CampaignError::From { path, source }
+            if path.ends_with("bad.toml") && matches!(**source, CampaignError::Parse(_))),
+        "{e:?}"
+    );
+    assert!(e.is_input() && e.to_string().contains("bad.toml"), "{e}");
+    // A chain deeper than the bound: c0 -> c1 -> ... -> c9.
+    for i in 0..10 {
+        write(&format!("c{i}.toml"), &format!("\"c{}.toml\"", i + 1));
+    }
+    std::fs::write(tmp.join("c10.toml"), head).unwrap();
+    let e = Campaign::load(&tmp.join("c0.toml")).unwrap_err();
+    assert!(matches!(&e, CampaignError::FromDepth(_)), "{e:?}");
+    // Within the bound it loads (c3 -> ... -> c10: 7 files below c3).
+    Campaign::load(&tmp.join("c3.toml")).unwrap();
+    // The same key from two files is refused as any key dispersed twice.
+    let e = Campaign::from_text(
+        &format!(
+            "{head}dispersions_from = [\"paper-dispersions.toml\", \"flight-actuators.toml\"]\n"
+        ),
+        &dir,
+    )
+    .unwrap_err();
+    assert!(matches!(&e, CampaignError::Twice { .. }), "{e:?}");
+    std::fs::remove_dir_all(&tmp).unwrap();
 }

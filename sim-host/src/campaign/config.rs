@@ -316,6 +316,12 @@ pub struct CampaignConfig {
     pub controllers: Vec<String>,
     /// Base scenario file, relative to the campaign file; the built-in default when absent.
     pub base: Option<PathBuf>,
+    /// Campaign files (relative to this one) whose dispersions, correlated groups and ties
+    /// come before this file's own, in the order named (each may name its own; at most
+    /// [`MAX_FROM_DEPTH`] files in a chain). Their other settings are not used. Resolved
+    /// when loaded: an output's `campaign.toml` holds the whole lists.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dispersions_from: Vec<PathBuf>,
     /// Override of the simulated time (s).
     pub duration: Option<f64>,
     /// One-sided confidence of the bounds on the pass rates (e.g. 0.9).
@@ -372,6 +378,56 @@ pub fn check_runs(what: &'static str, runs: u64) -> Result<(), CampaignError> {
     }
 }
 
+/// Most campaign files in a chain of `dispersions_from`.
+pub const MAX_FROM_DEPTH: usize = 8;
+
+/// `config` with the lists of the files its `dispersions_from` names (found in `dir`)
+/// before its own, and `dispersions_from` emptied. `chain`: the files above, for cycles.
+fn resolved(
+    mut config: CampaignConfig,
+    dir: &Path,
+    chain: &mut Vec<PathBuf>,
+) -> Result<CampaignConfig, CampaignError> {
+    let (mut dispersion, mut correlated, mut tie) = (Vec::new(), Vec::new(), Vec::new());
+    for name in std::mem::take(&mut config.dispersions_from) {
+        let path = dir.join(&name);
+        let within = |source| CampaignError::From {
+            path: path.clone(),
+            source: Box::new(source),
+        };
+        let canonical = path.canonicalize().map_err(|source| {
+            within(CampaignError::Read {
+                path: path.clone(),
+                source,
+            })
+        })?;
+        if chain.contains(&canonical) {
+            return Err(CampaignError::FromCycle(path));
+        }
+        if chain.len() >= MAX_FROM_DEPTH {
+            return Err(CampaignError::FromDepth(path));
+        }
+        let text = read_bounded(&path).map_err(within)?;
+        let from: CampaignConfig = toml::from_str(&text)
+            .map_err(CampaignError::Parse)
+            .map_err(within)?;
+        chain.push(canonical);
+        let from = resolved(from, path.parent().unwrap_or(Path::new(".")), chain);
+        chain.pop();
+        let from = from?;
+        dispersion.extend(from.dispersion);
+        correlated.extend(from.correlated);
+        tie.extend(from.tie);
+    }
+    dispersion.append(&mut config.dispersion);
+    correlated.append(&mut config.correlated);
+    tie.append(&mut config.tie);
+    config.dispersion = dispersion;
+    config.correlated = correlated;
+    config.tie = tie;
+    Ok(config)
+}
+
 /// The largest input file read (a campaign file, a scenario, a `base`): far above any
 /// real one (the paper's scenario is about 12 kB), so that `/dev/zero` or a wrong file
 /// is refused after 1 MiB, not read into memory whole.
@@ -425,7 +481,9 @@ impl Campaign {
     pub fn load_with(path: &Path, sets: &[String]) -> Result<Self, CampaignError> {
         let text = read_bounded(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        Self::from_text_with(&text, dir, sets)
+        // The file itself heads the chain: naming it again is a cycle.
+        let chain = path.canonicalize().into_iter().collect();
+        Self::parse(&text, dir, sets, chain)
     }
 
     /// Parses and checks a campaign file (`dir`: where a relative `base` is found).
@@ -435,7 +493,18 @@ impl Campaign {
 
     /// [`Campaign::from_text`], with `sets` applied to the base scenario.
     pub fn from_text_with(text: &str, dir: &Path, sets: &[String]) -> Result<Self, CampaignError> {
+        Self::parse(text, dir, sets, Vec::new())
+    }
+
+    /// [`Campaign::from_text_with`]; `chain`: the files `dispersions_from` may not name.
+    fn parse(
+        text: &str,
+        dir: &Path,
+        sets: &[String],
+        mut chain: Vec<PathBuf>,
+    ) -> Result<Self, CampaignError> {
         let config: CampaignConfig = toml::from_str(text).map_err(CampaignError::Parse)?;
+        let config = resolved(config, dir, &mut chain)?;
         let base_file = config.base.as_ref().map(|p| dir.join(p));
         let mut base =
             Scenario::load_with(base_file.as_deref(), sets).map_err(CampaignError::Base)?;
