@@ -263,7 +263,7 @@ fn null_space_torques_change_the_internal_load_only() {
         let pref = nalgebra::SVector::<f64, 7>::from_fn(|_, _| uniform(&mut r, -20.0, 20.0));
         let (lo, hi) = ([f64::NEG_INFINITY; 7], [f64::INFINITY; 7]);
         let dist = |pref| {
-            controller::distribution::distribute(&red.actuation, &tau_c, pref, &lo, &hi)
+            controller::distribution::distribute(&red.actuation, &tau_c, pref, &lo, &hi, None)
                 .unwrap()
                 .torques
         };
@@ -280,6 +280,72 @@ fn null_space_torques_change_the_internal_load_only() {
         }
         let change = (0..3).map(|i| (g0.internal[i] - g1.internal[i]).abs());
         assert!(change.fold(0.0, f64::max) > 1e-3, "{g0:?} {g1:?}");
+    }
+}
+
+/// The distribution's relief of a weak carrier (controller/src/distribution.rs), on the
+/// plant's own dynamics (an independent formulation: the KKT system of the closed chain):
+/// the relieved torques give the left arm's joints, and so the plug's pose in the carrier
+/// frame, the accelerations the unbounded torques give; only the carrier's attitude
+/// acceleration changes, by the reported `relief`.
+#[test]
+fn relief_changes_the_plants_carrier_acceleration_only() {
+    let config = PlantConfig::default();
+    let p = config.params;
+    let mut r = rng(29);
+    for case in 0..50 {
+        let (z, zd) = random_closed_state(&mut r, 0.4);
+        let plant = Plant::from_state(config, z, zd).unwrap();
+        let (q, qd) = (plant.q(), plant.qd());
+        let red = reduced_model(&p, &q, &qd).unwrap();
+        let task = controller::model::task::task_model(&p, &q, &qd, &red).unwrap();
+        let tau_x = nalgebra::Vector4::new(
+            uniform(&mut r, 40.0, 90.0) * if case % 2 == 0 { 1.0 } else { -1.0 },
+            uniform(&mut r, -5.0, 5.0),
+            uniform(&mut r, -5.0, 5.0),
+            uniform(&mut r, -3.0, 3.0),
+        );
+        let tau_c = task.generalized_force(&tau_x);
+        let relief = task.generalized_force(&task.mass.column(0).into_owned());
+        let dist = |lo: &[f64; 7], hi: &[f64; 7]| {
+            controller::distribution::distribute(
+                &red.actuation,
+                &tau_c,
+                None,
+                lo,
+                hi,
+                Some(&relief),
+            )
+            .unwrap()
+        };
+        let free = dist(&[f64::NEG_INFINITY; 7], &[f64::INFINITY; 7]);
+        let mut hi = [1e3; 7];
+        hi[0] = 20.0;
+        let lo = hi.map(|l| -l);
+        let bounded = dist(&lo, &hi);
+        assert_eq!(
+            (bounded.scale, bounded.torques[0].abs()),
+            (1.0, 20.0),
+            "case {case}"
+        );
+        let (t0, t1): ([f64; 7], [f64; 7]) = (free.torques.into(), bounded.torques.into());
+        let a0 = plant.acceleration(plant.z(), plant.zd(), &t0).unwrap();
+        let a1 = plant.acceleration(plant.z(), plant.zd(), &t1).unwrap();
+        // q = [x0, y0, th0, th1..th6]: the left arm's joints are 3, 4, 5.
+        for i in 3..6 {
+            assert!(
+                (a0.zdd[i] - a1.zdd[i]).abs() < 1e-8 * (1.0 + a0.zdd[i].abs()),
+                "case {case}: joint {i}: {} vs {}",
+                a0.zdd[i],
+                a1.zdd[i]
+            );
+        }
+        let given_up = a1.zdd[2] - a0.zdd[2];
+        assert!(
+            (given_up - bounded.relief).abs() < 1e-8 * (1.0 + bounded.relief.abs()),
+            "case {case}: {given_up} vs {}",
+            bounded.relief
+        );
     }
 }
 

@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 4u
+#define DSR_VERSION_MINOR 5u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 66560u
+#define DSR_VERSION 66816u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
@@ -1252,5 +1252,6 @@ const struct dsr_build_identity *dsr_build_info(void);
 #define DSR_KEY_NAV_CAMERA_NOISE_0 0x0E1Au  // nav.camera_noise[0]
 #define DSR_KEY_NAV_CAMERA_NOISE_1 0x0E1Bu  // nav.camera_noise[1]
 #define DSR_KEY_NAV_CAMERA_LATENCY 0x0E1Cu  // nav.camera_latency
+#define DSR_KEY_NAV_CARRIER_ACCEL_NOISE 0x0E1Du  // nav.carrier_accel_noise
 
 #endif  /* DSR_CONTROLLER_H */

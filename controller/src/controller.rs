@@ -102,7 +102,8 @@ pub struct Status<T> {
     /// Smallest fraction of funnel half-width left over the four components (1 at the
     /// centre, 0 at the edge, negative outside).
     pub funnel_margin: T,
-    /// Saturation factor applied to the torques (1: not saturated).
+    /// Saturation factor: the share of the demand the torques meet (1: not saturated;
+    /// the last resort's scale, times a relieved carrier's bound over what it was asked).
     pub saturation: T,
     /// Faults raised in this step.
     pub faults: Faults,
@@ -295,6 +296,10 @@ struct State<T: Real> {
     wheel: T,
     /// The dynamics' residual (mismatch detection).
     residual: Residual<T>,
+    /// Standard deviations of the rates `qc'` the step was given (rad/s): the navigation's
+    /// estimate's on the sensor suite, 0 on the full state (the configured floor covers
+    /// its noise).
+    rate_noise: [T; 4],
     /// Steps called since construction, refused ones included (kept over Reset, like
     /// everything below: the record, not the loops' memory).
     steps: u64,
@@ -393,6 +398,7 @@ impl<T: Real> State<T> {
             shape: Shape::none(),
             wheel: T::zero(),
             residual: Residual::new(),
+            rate_noise: [T::zero(); 4],
             steps: 0,
             refused: 0,
             last_faults: Faults::NONE,

@@ -21,6 +21,16 @@
 //! relieve a weak carrier: its torque is fixed at the limit and the joints, through the
 //! closed chain, make up the rest of `tauc` where the geometry allows (`B W B^T` regular).
 //!
+//! **Relief of the carrier** (**ours**): the carrier's generalized force comes from its
+//! own actuator alone (`B`'s first row is `[1, 0 .. 0]`: joint torques are internal and
+//! cannot change the system's angular momentum), so no redistribution relieves it. When
+//! the solution asks the carrier for more than its bound, the demand yields along a given
+//! direction `d` first: `tauc + s d`, `s` such that the carrier's torque lands on its
+//! bound. The laws pass `d = JBt^T MX e0`, the generalized force that changes the carrier's
+//! attitude acceleration alone (by `s`, rad/s^2): the plug's task acceleration is still met
+//! and only the attitude, whose claim (0.5 deg) has the margin, gives way. One more 4x4
+//! solve with the factorization already made.
+//!
 //! **Last resort**: if the demand cannot be met within the limits (still beyond after
 //! three fixed, or the free columns no longer span the four coordinates), the last
 //! solution that meets `tauc` exactly is scaled by one factor so that every actuator is
@@ -29,7 +39,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector4};
 
-use crate::real::Real;
+use crate::real::{c, Real};
 
 /// The most actuators fixed at their limits: seven actuators less four task coordinates.
 pub const MAX_FIXED: usize = 3;
@@ -44,6 +54,12 @@ pub struct Distributed<T: Real> {
     pub scale: T,
     /// Actuators fixed at their limits by the redistribution (bit `i`: actuator `i`).
     pub at_limit: u8,
+    /// The multiple `s` of the relief direction the demand gave up (0: none): the demand
+    /// met is `scale (tauc + s d)`.
+    pub relief: T,
+    /// The share of the torque the demand asked of the carrier that it gives: its bound
+    /// over that torque when relieved, else 1.
+    pub carrier_share: T,
 }
 
 /// Whether every torque is within its bounds; false for NaN too.
@@ -76,7 +92,8 @@ fn ratio<T: Real>(t: T, lo: T, hi: T) -> T {
 /// Distributes `tauc` within `lo <= tau <= hi` (`lo <= 0 <= hi`, infinite: no bound; a
 /// wheel near its momentum capacity has a one-sided bound); `None` when `B B^T` is
 /// singular. `tau_pref: None` is the minimum-norm solution (a zero preference, without
-/// the arithmetic on zeros).
+/// the arithmetic on zeros). `relief`: the direction along which the demand yields when
+/// the carrier (actuator 0) is asked beyond its bounds (`None`: it does not).
 // Out of line: its passes' temporaries take stack on its own frame, not on the step's
 // (docs/PERFORMANCE.md, "Stack").
 #[inline(never)]
@@ -86,6 +103,7 @@ pub fn distribute<T: Real>(
     tau_pref: Option<&SVector<T, 7>>,
     lo: &[T; 7],
     hi: &[T; 7],
+    relief: Option<&Vector4<T>>,
 ) -> Option<Distributed<T>> {
     // tau_pref + B^T (B B^T)^-1 (tauc - B tau_pref): the same sum, with one solve.
     let bbt = b * b.transpose();
@@ -94,6 +112,33 @@ pub fn distribute<T: Real>(
         Some(pref) => pref + b.tr_mul(&chol.solve(&(tau_c - b * pref))),
         None => b.tr_mul(&chol.solve(tau_c)),
     };
+    let mut tau_c = *tau_c;
+    let mut relieved = T::zero();
+    let mut carrier_share = T::one();
+    if let Some(d) = relief {
+        let t0 = torques[0];
+        let bound = if t0 > hi[0] {
+            Some(hi[0])
+        } else if t0 < lo[0] {
+            Some(lo[0])
+        } else {
+            None
+        };
+        // The solution of `tauc + s d` is the present one plus `s` times that of `d`.
+        let td = b.tr_mul(&chol.solve(d));
+        if let Some(bound) = bound.filter(|_| td[0].abs() > c::<T>(1e-9)) {
+            let s = (bound - t0) / td[0];
+            let next = torques + td * s;
+            if next.iter().all(|t| t.is_finite()) {
+                torques = next;
+                torques[0] = bound;
+                tau_c += d * s;
+                relieved = s;
+                carrier_share = bound / t0;
+            }
+        }
+    }
+    let tau_c = &tau_c;
     let mut at_limit = 0u8;
     let mut scale = T::one();
     if !within(&torques, lo, hi) {
@@ -150,6 +195,8 @@ pub fn distribute<T: Real>(
         torques,
         scale,
         at_limit,
+        relief: relieved,
+        carrier_share,
     })
 }
 
@@ -165,7 +212,7 @@ mod tests {
         pref: Option<&SVector<T, 7>>,
         limits: &[T; 7],
     ) -> Option<Distributed<T>> {
-        distribute(b, tau_c, pref, &limits.map(|l| -l), limits)
+        distribute(b, tau_c, pref, &limits.map(|l| -l), limits, None)
     }
 
     fn map() -> SMatrix<f64, 4, 7> {
@@ -273,11 +320,11 @@ mod tests {
         } else {
             lo[0] = 0.0;
         }
-        let d = distribute(&b, &tau_c, None, &lo, &hi).unwrap();
+        let d = distribute(&b, &tau_c, None, &lo, &hi, None).unwrap();
         assert_eq!(d.torques[0], 0.0);
         assert!((b * d.torques - tau_c).norm() < 1e-10);
         // The demand reversed: tau0 is free to unload the wheel.
-        let r = distribute(&b, &(-tau_c), None, &lo, &hi).unwrap();
+        let r = distribute(&b, &(-tau_c), None, &lo, &hi, None).unwrap();
         assert_eq!(r.at_limit, 0);
         assert!((r.torques + free.torques).norm() < 1e-12);
     }

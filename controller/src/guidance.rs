@@ -41,6 +41,8 @@ pub struct Shape<T> {
     pub start: T,
     /// `T` (s); 0: no offset.
     pub duration: T,
+    /// Begun again, slower, after an actuator mismatch (a transition is slowed once).
+    pub slowed: bool,
 }
 
 impl<T: Real> Shape<T> {
@@ -52,6 +54,7 @@ impl<T: Real> Shape<T> {
             e0_d: z,
             start: T::zero(),
             duration: T::zero(),
+            slowed: false,
         }
     }
 
@@ -155,6 +158,7 @@ mod tests {
             e0_d: [0.01, 0.02, -0.03, 0.0],
             start: 1.5,
             duration: 2.0,
+            slowed: false,
         };
         let [d, dd, ddd] = sh.offset(1.5);
         for i in 0..4 {

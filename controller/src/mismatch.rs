@@ -15,8 +15,47 @@
 //! commanded generalized force arrived. Model error (10 % of the target's mass) leaves a
 //! residual of that order; a clipped torque leaves nearly all of it. A step whose command
 //! was scaled (the controller knew it could not be met) re-synchronizes the observer.
+//!
+//! **The floor and the rate's noise** (**ours**). The measured rate's white noise reaches
+//! `r` as `K sigma` (`v^` follows it only at `K`), so in force units as `K |MX J sigma_c|`,
+//! `sigma_c` the noise of the rates `qc'` (rad/s). On the full state the configured floor
+//! covers it; on the sensor suite the navigation's estimate is noisier (14-bit encoders,
+//! a MEMS gyro: about 10 N m on the carrier's coordinate at 1 Hz) and the floor is widened
+//! by [`NOISE_SIGMAS`] of it ([`noise_floor`]): a false alarm re-times the mission.
 
-use crate::real::Real;
+use nalgebra::Matrix4;
+
+use crate::real::{c, Real};
+
+/// Standard deviations of the residual's noise added to the floor.
+pub const NOISE_SIGMAS: f64 = 3.0;
+
+/// The floor per task coordinate: `floor + NOISE_SIGMAS k sqrt(sum_j (MX_ij s_j)^2)`,
+/// `s_j = sqrt(sum_l (J_jl sigma_l)^2)` the task rates' noise from the rates `qc'`'s
+/// `sigma` (the coordinates' errors taken as independent), `k` the observer's gain (1/s).
+pub fn noise_floor<T: Real>(
+    mass: &Matrix4<T>,
+    jacobian: &Matrix4<T>,
+    sigma: &[T; 4],
+    k: T,
+    floor: T,
+) -> [T; 4] {
+    let s: [T; 4] = core::array::from_fn(|j| {
+        (0..4)
+            .fold(T::zero(), |a, l| {
+                let v = jacobian[(j, l)] * sigma[l];
+                a + v * v
+            })
+            .sqrt()
+    });
+    core::array::from_fn(|i| {
+        let f = (0..4).fold(T::zero(), |a, j| {
+            let v = mass[(i, j)] * s[j];
+            a + v * v
+        });
+        floor + c::<T>(NOISE_SIGMAS) * k * f.sqrt()
+    })
+}
 
 /// The observer's state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,7 +95,7 @@ impl<T: Real> Residual<T> {
         gain: T,
         dt: T,
         ratio: T,
-        floor: T,
+        floor: &[T; 4],
     ) -> bool {
         let mut beyond = false;
         match self.last {
@@ -69,7 +108,7 @@ impl<T: Real> Residual<T> {
                 let fr = mass * nalgebra::Vector4::from(self.r);
                 let fa = mass * nalgebra::Vector4::from(self.a);
                 for i in 0..4 {
-                    beyond |= fr[i].abs() > ratio * fa[i].abs() + floor;
+                    beyond |= fr[i].abs() > ratio * fa[i].abs() + floor[i];
                 }
             }
             None => self.v = *x_d,
@@ -101,12 +140,53 @@ mod tests {
             let a = [0.1, -1.0, 0.5, 0.0];
             let mut any = false;
             for _ in 0..2000 {
-                any |= r.update(&v, Some(a), &mass, gain, dt, 0.5, 5.0);
+                any |= r.update(&v, Some(a), &mass, gain, dt, 0.5, &[5.0; 4]);
                 for i in 0..4 {
                     v[i] += delivered * a[i] * dt;
                 }
             }
             assert_eq!(any, flagged, "delivered {delivered}");
+        }
+    }
+
+    #[test]
+    fn the_noise_floor_is_the_floor_without_noise_and_widens_with_the_rates_noise() {
+        let mass =
+            nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1170.0, 60.0, 70.0, 100.0));
+        let j = nalgebra::Matrix4::<f64>::identity();
+        assert_eq!(noise_floor(&mass, &j, &[0.0; 4], 6.28, 10.0), [10.0; 4]);
+        let f = noise_floor(&mass, &j, &[1e-3, 0.0, 0.0, 0.0], 6.28, 10.0);
+        assert!((f[0] - (10.0 + NOISE_SIGMAS * 6.28 * 1170.0 * 1e-3)).abs() < 1e-9);
+        assert_eq!(f[1..], [10.0; 3]);
+        // A rate noise at the floor's scale: flagged with the plain floor, quiet with the
+        // widened one, and a clipped command still flagged through it.
+        let (dt, k) = (1e-3, core::f64::consts::TAU);
+        let sigma = 2e-3;
+        let widened = noise_floor(&mass, &j, &[sigma; 4], k, 10.0);
+        let mut noise: u64 = 12345;
+        let mut rng = move || {
+            noise = noise
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((noise >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+        };
+        for (delivered, floor, flagged) in [
+            (1.0, [10.0; 4], true),
+            (1.0, widened, false),
+            (0.0, widened, true),
+        ] {
+            let mut r = Residual::<f64>::new();
+            let mut v = [0.0; 4];
+            let a = [0.05, -1.0, 0.5, 0.0];
+            let mut any = false;
+            for _ in 0..3000 {
+                let measured: [f64; 4] = core::array::from_fn(|i| v[i] + sigma * rng());
+                any |= r.update(&measured, Some(a), &mass, k * dt, dt, 0.5, &floor);
+                for i in 0..4 {
+                    v[i] += delivered * a[i] * dt;
+                }
+            }
+            assert_eq!(any, flagged, "delivered {delivered}, floor {floor:?}");
         }
     }
 }

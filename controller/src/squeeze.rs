@@ -258,6 +258,7 @@ mod tests {
             None,
             &[f64::NEG_INFINITY; 7],
             &[f64::INFINITY; 7],
+            None,
         )
         .unwrap()
         .torques;

@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 184;
+pub const KEY_COUNT: usize = 185;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -478,6 +478,7 @@ key_table! {
     0x0E1A, "nav.camera_noise[0]", Num, (nav.camera_noise[0]);
     0x0E1B, "nav.camera_noise[1]", Num, (nav.camera_noise[1]);
     0x0E1C, "nav.camera_latency", Count, (nav.camera_latency);
+    0x0E1D, "nav.carrier_accel_noise", Num, (nav.carrier_accel_noise);
 }
 
 /// The `i`-th key of the table.

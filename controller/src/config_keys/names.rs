@@ -253,6 +253,7 @@ covers!(
         star_reacquire,
         encoder_noise,
         model_accel_noise,
+        carrier_accel_noise,
         model_accel_fraction,
         actuator_bandwidth,
         model_accel_memory,

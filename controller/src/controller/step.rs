@@ -18,7 +18,7 @@ use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::guidance::{momentum_about_com, transition_time, Shape};
 use crate::impedance::{Admittance, Discrete};
 use crate::law::{pd_force, ppc_error_acceleration};
-use crate::mismatch::Residual;
+use crate::mismatch::{noise_floor, Residual};
 use crate::mission::{reference, replan, Reference, Stage, STAGE_3_START};
 use crate::model::{ModelError, RobotVector};
 use crate::nav::Measurements;
@@ -97,6 +97,11 @@ impl<T: Real> Controller<T> {
         if let Err(f) = self.prepare(s, k, iv) {
             return self.refuse(f);
         }
+        self.st.rate_noise = if flight {
+            self.nav.rate_noise()
+        } else {
+            [T::zero(); 4]
+        };
         if let Err(f) = self.act(s.t, iv) {
             return self.refuse(f);
         }
@@ -336,7 +341,11 @@ impl<T: Real> Controller<T> {
                 hi[0] = hi[0].min(((cap + h) / cfg.dt).max(z));
                 lo[0] = lo[0].max(((h - cap) / cfg.dt).min(z));
             }
-            let Some(d) = distribute(&reduced.actuation, &tau_c, pref, &lo, &hi) else {
+            // Beyond the carrier's bound its attitude acceleration gives way, not the
+            // plug's (distribution.rs "Relief of the carrier"): `JBt^T MX e0`.
+            let relief = task.generalized_force(&task.mass.column(0).into_owned());
+            let Some(d) = distribute(&reduced.actuation, &tau_c, pref, &lo, &hi, Some(&relief))
+            else {
                 return Err(Faults::DISTRIBUTION_SINGULAR);
             };
             // `t - t` is 0 for a finite torque, NaN otherwise: one test, no branch per entry.
@@ -346,11 +355,13 @@ impl<T: Real> Controller<T> {
                 return Err(Faults::OUTPUT_NON_FINITE);
             }
             torques = d.torques.into();
-            saturation = d.scale;
+            // The share of the demand met: a relieved carrier's too (docs/CONTROLLER.md).
+            saturation = d.scale * d.carrier_share;
             // Booked for the coming period (the next step corrects a longer one).
             self.st.wheel -= torques[0] * cfg.dt;
             if a.mismatch_ratio.is_finite() {
                 // The acceleration this command should give (mismatch.rs), when it was met.
+                // A relieved command gives the carrier's attitude `relief` less.
                 let expect = if d.scale < T::one() {
                     None
                 } else {
@@ -361,9 +372,20 @@ impl<T: Real> Controller<T> {
                             .cholesky()
                             .map(|m| m.solve(&(Vector4::from(tau_pd) - task.bias)).into()),
                     }
+                    .map(|mut e: [T; 4]| {
+                        e[0] += d.relief;
+                        e
+                    })
                 };
                 let gain =
                     (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * dt).min(T::one());
+                let floor = noise_floor(
+                    &task.mass,
+                    &task.jacobian,
+                    &self.st.rate_noise,
+                    gain / dt,
+                    a.mismatch_floor,
+                );
                 let beyond = self.st.residual.update(
                     &p.x_d,
                     expect,
@@ -371,12 +393,14 @@ impl<T: Real> Controller<T> {
                     gain,
                     dt,
                     a.mismatch_ratio,
-                    a.mismatch_floor,
+                    &floor,
                 );
                 if beyond {
                     faults |= Faults::ACTUATOR_MISMATCH;
-                    // Slower from where the robot is (once per transition).
-                    if !self.st.shape.active(t) {
+                    // Slower from where the robot is: after the transition, or during
+                    // one not yet slowed (the shaped start planned on the authority the
+                    // controller was told of). Once per transition.
+                    if !(self.st.shape.active(t) && self.st.shape.slowed) {
                         let xc_plan = add(&p.plan.x, &p.admittance.eps);
                         let xc_plan_d = add(&p.plan.xd, &p.admittance.eps_d);
                         self.st.shape = Shape {
@@ -386,6 +410,7 @@ impl<T: Real> Controller<T> {
                             duration: (self.st.shape.duration * c::<T>(2.0))
                                 .max(a.start_time)
                                 .max(c::<T>(0.5)),
+                            slowed: true,
                         };
                         self.st.enabled_at = t;
                         self.st.mu0 = initial_mu0(&cfg.funnel, &[z; 4]).0;
@@ -396,7 +421,7 @@ impl<T: Real> Controller<T> {
             if tr.iter().any(|t| t.clamped) {
                 faults |= Faults::FUNNEL_EDGE;
             }
-            // Anti-windup: while the demand is scaled down the sliding variable grows from
+            // Anti-windup: while the demand is scaled down (or relieved) the sliding variable grows from
             // what the actuators cannot give, not from model error; the network would learn
             // the saturation (and feed it back as more demand).
             if use_rbf && saturation >= T::one() {
@@ -551,6 +576,7 @@ impl<T: Real> Controller<T> {
             e0_d,
             start: t,
             duration,
+            slowed: false,
         })
     }
 }

@@ -30,6 +30,10 @@ pub struct Attitude<T> {
     pub bias: T,
     /// Rate estimate `g - b` of the last step (rad/s).
     pub rate: T,
+    /// That rate tracked with the model's acceleration (rad/s): what the laws use.
+    pub tracked: T,
+    /// Variance of `tracked` ((rad/s)^2).
+    pub tracked_var: T,
     /// Covariance `[P00, P01, P11]`.
     pub p: [T; 3],
     /// `G`: the gyro readings integrated (rad), per step, the last `RING` of them.
@@ -59,6 +63,8 @@ impl<T: Real> Attitude<T> {
             angle: z,
             bias: z,
             rate: z,
+            tracked: z,
+            tracked_var: c(1.0),
             p: [c(1.0), z, bias_sigma * bias_sigma],
             ring: [z; RING],
             integral: z,
@@ -86,6 +92,28 @@ impl<T: Real> Attitude<T> {
             p01 - dt * p11,
             p11 + rrw * rrw * dt,
         ];
+    }
+
+    /// The rate for the laws: `g - b` (of [`Attitude::propagate`], `read`: a new reading
+    /// this step) as the measurement of a rate propagated with the model's acceleration
+    /// `accel`, whose error is `accel_noise` (rad/s^2, 1 sigma); the reading's white noise
+    /// is `arw / sqrt(dt)`. A one-state Kalman filter: where the model is good the gyro's
+    /// white noise is averaged over many steps, and a large `accel_noise` passes the reading
+    /// through. Bounded time: no loop.
+    pub fn track(&mut self, read: bool, accel: T, accel_noise: T, dt: T, arw: T) {
+        let predicted = self.tracked + accel * dt;
+        let q = accel_noise * dt;
+        let p = self.tracked_var + q * q;
+        if !read {
+            self.tracked = predicted;
+            self.tracked_var = p.min(c(1.0));
+            return;
+        }
+        let r = (arw * arw / dt).max(c(1e-30));
+        // `p` infinite (no model): the reading itself.
+        let k = if p < c(1e30) { p / (p + r) } else { T::one() };
+        self.tracked = predicted + k * (self.rate - predicted);
+        self.tracked_var = (T::one() - k) * p;
     }
 
     /// The star tracker's attitude `z`, sampled `lag` steps ago (`lag < RING`), noise
@@ -128,5 +156,72 @@ impl<T: Real> Attitude<T> {
             (p11 - k1 * ph1).max(tiny),
         ];
         StarUpdate::Accepted
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic white sequence of unit variance (uniform, scaled).
+    fn white(n: usize) -> impl Iterator<Item = f64> {
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        (0..n).map(move |_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+        })
+    }
+
+    /// RMS error of the tracked rate against a carrier accelerating as the model says,
+    /// read through a gyro of white noise `arw / sqrt(dt)`.
+    fn tracked_rms(accel_noise: f64) -> (f64, f64) {
+        let (dt, arw): (f64, f64) = (1e-3, 1e-4);
+        let sigma = arw / dt.sqrt();
+        let mut a = Attitude::<f64>::new(1e-4);
+        let (mut rate, mut se, mut sr, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for (k, w) in white(20_000).enumerate() {
+            let accel = 0.02 * (k as f64 * dt * 3.0).sin();
+            rate += accel * dt;
+            a.propagate(Some(rate + sigma * w), dt, arw, 1e-9);
+            a.track(true, accel, accel_noise, dt, arw);
+            if k > 2_000 {
+                se += (a.tracked - rate).powi(2);
+                sr += (a.rate - rate).powi(2);
+                n += 1.0;
+            }
+        }
+        ((se / n).sqrt(), (sr / n).sqrt())
+    }
+
+    #[test]
+    fn the_tracked_rate_averages_the_gyro_noise_where_the_model_holds() {
+        let (tracked, read) = tracked_rms(0.05);
+        // The reading's own noise, 3.2e-3 rad/s; the steady-state Kalman gain
+        // sqrt(q / r) ~ 0.016 leaves about sqrt(K / 2) of it.
+        assert!((read - 3.16e-3).abs() < 2e-4, "{read}");
+        assert!(tracked < read / 5.0, "tracked {tracked} read {read}");
+        // The filter's own variance says so (within a factor of 2).
+        let mut a = Attitude::<f64>::new(1e-4);
+        for _ in 0..5000 {
+            a.propagate(Some(0.0), 1e-3, 1e-4, 1e-9);
+            a.track(true, 0.0, 0.05, 1e-3, 1e-4);
+        }
+        let sd = a.tracked_var.sqrt();
+        assert!(sd > tracked / 2.0 && sd < tracked * 2.0, "{sd} {tracked}");
+    }
+
+    #[test]
+    fn a_large_acceleration_noise_passes_the_reading_and_no_reading_coasts_on_the_model() {
+        let (tracked, read) = tracked_rms(1e6);
+        assert!((tracked - read).abs() < 1e-6 * read, "{tracked} {read}");
+        let mut a = Attitude::<f64>::new(1e-4);
+        a.propagate(Some(0.01), 1e-3, 1e-4, 1e-9);
+        a.track(true, 0.0, 0.05, 1e-3, 1e-4);
+        let before = a.tracked;
+        a.propagate(None, 1e-3, 1e-4, 1e-9);
+        a.track(false, 2.0, 0.05, 1e-3, 1e-4);
+        assert!((a.tracked - (before + 2.0e-3)).abs() < 1e-15);
     }
 }

@@ -43,6 +43,10 @@ pub struct NavConfig<T> {
     pub encoder_noise: T,
     /// The model's acceleration error on the left arm's joints (rad/s^2, 1 sigma).
     pub model_accel_noise: T,
+    /// The model's acceleration error on the carrier's attitude (rad/s^2, 1 sigma; plus
+    /// `model_accel_fraction` of its peak): the rate for the laws is the gyro's, less its
+    /// bias, tracked with the model's acceleration. Large (1e6): the gyro's rate as read.
+    pub carrier_accel_noise: T,
     /// The model's acceleration error in proportion to the largest acceleration it
     /// predicted over the last `model_accel_memory` seconds (actuator lag, command delay,
     /// mass-property error: a transient's torques are not delivered as commanded, nor when).
@@ -125,6 +129,7 @@ impl<T: Real> NavConfig<T> {
             // 90 deg at the loop's 12 Hz and the loop settles into a limit cycle
             // (docs/CONTROLLER.md, "Navigation": 0.05 and 0.25 before).
             model_accel_noise: c(4.0),
+            carrier_accel_noise: c(0.05),
             model_accel_fraction: c(2.0),
             model_accel_memory: c(0.03),
             actuator_bandwidth: c(60.0),
@@ -150,7 +155,7 @@ impl<T: Real> NavConfig<T> {
 
     /// Every real parameter with its configuration key's name (all must be finite and
     /// `>= 0`).
-    pub(crate) fn reals(&self) -> [(T, &'static str); 21] {
+    pub(crate) fn reals(&self) -> [(T, &'static str); 22] {
         [
             (self.gyro_arw, key_name!("nav.gyro_arw")),
             (self.gyro_rrw, key_name!("nav.gyro_rrw")),
@@ -160,6 +165,10 @@ impl<T: Real> NavConfig<T> {
             (self.star_gate, key_name!("nav.star_gate")),
             (self.encoder_noise, key_name!("nav.encoder_noise")),
             (self.model_accel_noise, key_name!("nav.model_accel_noise")),
+            (
+                self.carrier_accel_noise,
+                key_name!("nav.carrier_accel_noise"),
+            ),
             (
                 self.model_accel_fraction,
                 key_name!("nav.model_accel_fraction"),

@@ -195,6 +195,8 @@ pub struct Navigator<T: Real> {
     accel: Vector4<T>,
     /// Decaying peak of `|qc''|` per left joint, and the decay per step.
     accel_peak: [T; 3],
+    /// The same for the carrier's attitude.
+    carrier_peak: T,
     peak_decay: T,
     /// The torques the actuators are taken to deliver (lagged commands) and the lag's
     /// coefficient per step.
@@ -257,6 +259,7 @@ impl<T: Real> Navigator<T> {
             offsets: Offsets::new(cfg.offset_sigma),
             accel: Vector4::zeros(),
             accel_peak: [z; 3],
+            carrier_peak: z,
             peak_decay: (-dt / cfg.model_accel_memory.max(dt)).exp(),
             delivered: [z; 7],
             lag: if cfg.actuator_bandwidth > z {
@@ -287,6 +290,13 @@ impl<T: Real> Navigator<T> {
     /// The tuning in force.
     pub fn config(&self) -> &NavConfig<T> {
         &self.cfg
+    }
+
+    /// Standard deviations of the estimated rates `qc' = [th0', th1', th2', th3']`
+    /// (rad/s): the carrier's tracked rate and the left arm's steady-state trackers.
+    pub fn rate_noise(&self) -> [T; 4] {
+        let j = self.left.std[1];
+        [self.attitude.tracked_var.max(T::zero()).sqrt(), j, j, j]
     }
 
     /// The closed-form steady state a left-arm joint's filter converges to.
@@ -336,6 +346,11 @@ impl<T: Real> Navigator<T> {
         }
         self.attitude
             .propagate(gyro, dt, cfg.gyro_arw, cfg.gyro_rrw);
+        let a0 = self.accel[0];
+        self.carrier_peak = a0.abs().max(self.carrier_peak * self.peak_decay);
+        let sa0 = cfg.carrier_accel_noise + cfg.model_accel_fraction * self.carrier_peak;
+        self.attitude
+            .track(gyro.is_some(), a0, sa0, dt, cfg.gyro_arw);
 
         // Star tracker (delayed).
         self.star_since = self.star_since.saturating_add(1);
@@ -452,7 +467,7 @@ impl<T: Real> Navigator<T> {
         let mut q = [T::zero(); 9];
         let mut qd = [T::zero(); 9];
         q[2] = self.attitude.angle;
-        qd[2] = self.attitude.rate;
+        qd[2] = self.attitude.tracked;
         for j in 0..6 {
             q[3 + j] = self.joints[j].angle;
             qd[3 + j] = self.joints[j].rate;
