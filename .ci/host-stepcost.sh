@@ -16,7 +16,7 @@ for law in "${@:-ppc pd}"; do
     # labels.txt: "<dump number> <category...>"; cg.out.<n>: "summary: <Ir>".
     while read -r n label; do
       ir=$(grep -m1 '^summary:' "$dir/cg.out.$n" | awk '{print $2}')
-      case "$label" in mission*) label=mission ;; esac
+      case "$label" in mission*) label=mission ;; flight*) label=flight ;; esac
       printf '%s\t%s\n' "$label" "$ir"
     done < "$dir/labels.txt" | sort -t$'\t' -k1,1 -k2,2n | awk -F'\t' '
       function flush() { if (n) printf "%-28s %6d %8d %8d %8d\n", cat, n, v[1], v[int((n+1)/2)], v[n] }

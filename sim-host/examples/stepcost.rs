@@ -7,22 +7,34 @@
 //!         --dump-after='*measured_step*' --callgrind-out-file=cg.out.%p \
 //!         target/release/examples/stepcost ppc
 //!
-//! Each dump is then one `Controller::step`. The harness measures every 50th step of the
-//! default mission, then the adversarial cases, and prints the order of the measured calls
-//! so the dumps can be labelled.
+//! Each dump is then one `Controller::step` (or `step_flight`). The harness measures every
+//! 50th step of the default mission, every 50th step of the nominal flight on the sensor
+//! suite (`scenarios/flight-nominal.toml`: navigation, squeeze regulation and the bounded
+//! distribution), then the adversarial cases, and prints the order of the measured calls so
+//! the dumps can be labelled.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::hint::black_box;
 
-use controller::{Controller, LawKind, Output, Sensors};
+use controller::{Controller, LawKind, Measurements, NavConfig, NavTelemetry, Output, Sensors};
 use sim_core::closed_loop::fly;
 use sim_core::endpoint::{Endpoint, Reply};
 use sim_core::error::LinkError;
 use sim_core::scenario::Scenario;
 
+/// What one measured step is fed: the full state, or the flight suite's frame.
+#[derive(Clone, Copy)]
+enum Input<'a> {
+    Full(&'a Sensors<f64>),
+    Flight(u64, &'a Measurements<f64>),
+}
+
 #[inline(never)]
-fn measured_step(c: &mut Controller<f64>, s: &Sensors<f64>) -> Output<f64> {
-    c.step(black_box(s))
+fn measured_step(c: &mut Controller<f64>, input: Input<'_>) -> Output<f64> {
+    match black_box(input) {
+        Input::Full(s) => c.step(s),
+        Input::Flight(k, m) => c.step_flight_at(k, m),
+    }
 }
 
 struct Sampler {
@@ -35,7 +47,7 @@ impl Endpoint for Sampler {
     fn exchange(&mut self, k: u64, s: &Sensors<f64>) -> Result<Reply, LinkError> {
         let output = if k.is_multiple_of(self.every) {
             self.labels.push(format!("mission t={:.3}", s.t));
-            measured_step(&mut self.ctrl, s)
+            measured_step(&mut self.ctrl, Input::Full(s))
         } else {
             self.ctrl.step(s)
         };
@@ -43,6 +55,29 @@ impl Endpoint for Sampler {
             output,
             telemetry: *self.ctrl.telemetry(),
         })
+    }
+
+    fn exchange_flight(&mut self, k: u64, m: &Measurements<f64>) -> Result<Reply, LinkError> {
+        let output = if k.is_multiple_of(self.every) {
+            self.labels.push(format!("flight t={:.3}", m.t));
+            measured_step(&mut self.ctrl, Input::Flight(k, m))
+        } else {
+            self.ctrl.step_flight_at(k, m)
+        };
+        Ok(Reply {
+            output,
+            telemetry: *self.ctrl.telemetry(),
+        })
+    }
+
+    fn navigation(&self) -> Option<NavTelemetry<f64>> {
+        Some(self.ctrl.navigation())
+    }
+
+    fn configure_navigation(&mut self, nav: &NavConfig<f64>) -> Result<(), LinkError> {
+        self.ctrl
+            .set_navigation(*nav)
+            .map_err(LinkError::Navigation)
     }
 
     fn take_events(&mut self, log: &mut sim_core::endpoint::EventLog) {
@@ -66,6 +101,19 @@ fn main() {
     };
     let record = fly(&scenario, &mut sampler, |_, _| {}).unwrap();
     let mut labels = sampler.labels;
+
+    // The nominal flight on the sensor suite: the navigation before the laws.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/flight-nominal.toml");
+    let mut flight = Scenario::load(&path).unwrap();
+    flight.controller.law = law;
+    let mut flown = Sampler {
+        ctrl: Controller::new(flight.controller).unwrap(),
+        every: 50,
+        labels,
+    };
+    fly(&flight, &mut flown, |_, _| {}).unwrap();
+    labels = flown.labels;
 
     // Adversarial cases from a mid-mission state (t = 10 s), each on a fresh copy.
     let mid = record.rows.iter().find(|r| r.t >= 10.0).unwrap();
@@ -118,7 +166,7 @@ fn main() {
     for (label, mut c, mut s) in cases {
         for _ in 0..3 {
             labels.push(label.to_owned());
-            black_box(measured_step(&mut c, &s));
+            black_box(measured_step(&mut c, Input::Full(&s)));
             if s.t > 5.0 {
                 s.t += 1e-3;
             }
