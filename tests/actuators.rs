@@ -205,3 +205,27 @@ fn carrier_20_in_the_plant_under_the_papers_controller_no_longer_diverges() {
     // Issue 19 measured commands of 2.7e7 N m and a singular plant at 4.2 s: bounded here.
     assert!(peak.iter().all(|t| *t < 1e4), "commanded {peak:?}");
 }
+
+/// As a spacecraft flies it (`scenarios/flight/spacecraft.toml`): the flight sensor suite
+/// within the flight actuators, nothing measuring the full state. PPC meets every claim on
+/// the plant's truth within the ratings the plant enforces; PD misses only its position.
+#[test]
+fn the_suite_within_the_flight_actuators_meets_every_claim() {
+    for law in [LawKind::Ppc, LawKind::Pd] {
+        let mut sc = load("spacecraft");
+        assert!(sc.flight.enabled && sc.controller.torque_limit.iter().all(|l| l.is_finite()));
+        sc.controller.law = law;
+        let mut ep = InProcess(Controller::new(sc.controller).unwrap());
+        let record = fly(&sc, &mut ep, |_, _| {}).unwrap();
+        let s = summarize(&sc, "test", &record);
+        assert_eq!(s.actuators.plant_saturated_steps, 0, "{law:?}");
+        for (p, l) in s.peak_torques.iter().zip(&sc.controller.torque_limit) {
+            assert!(*p <= *l + 1e-9, "{law:?}: {p} > {l}");
+        }
+        for c in &s.claims {
+            let position = c.claim.starts_with("plug position");
+            let want = law == LawKind::Ppc || !position;
+            assert_eq!(c.pass, Some(want), "{law:?}: {} = {}", c.claim, c.achieved);
+        }
+    }
+}

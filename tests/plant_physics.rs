@@ -306,7 +306,7 @@ fn relief_changes_the_plants_carrier_acceleration_only() {
             uniform(&mut r, -3.0, 3.0),
         );
         let tau_c = task.generalized_force(&tau_x);
-        let relief = task.generalized_force(&task.mass.column(0).into_owned());
+        let relief = task.carrier_relief();
         let dist = |lo: &[f64; 7], hi: &[f64; 7]| {
             controller::distribution::distribute(
                 &red.actuation,

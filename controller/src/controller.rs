@@ -296,7 +296,7 @@ struct State<T: Real> {
     wheel: T,
     /// The dynamics' residual (mismatch detection).
     residual: Residual<T>,
-    /// Standard deviations of the rates `qc'` the step was given (rad/s): the navigation's
+    /// Variances of the rates `qc'` the step was given ((rad/s)^2): the navigation's
     /// estimate's on the sensor suite, 0 on the full state (the configured floor covers
     /// its noise).
     rate_noise: [T; 4],

@@ -125,8 +125,8 @@ pub fn distribute<T: Real>(
             None
         };
         // The solution of `tauc + s d` is the present one plus `s` times that of `d`.
-        let td = b.tr_mul(&chol.solve(d));
-        if let Some(bound) = bound.filter(|_| td[0].abs() > c::<T>(1e-9)) {
+        let td = bound.map(|_| b.tr_mul(&chol.solve(d)));
+        if let (Some(bound), Some(td)) = (bound, td.filter(|td| td[0].abs() > c::<T>(1e-9))) {
             let s = (bound - t0) / td[0];
             let next = torques + td * s;
             if next.iter().all(|t| t.is_finite()) {

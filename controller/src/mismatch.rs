@@ -21,7 +21,7 @@
 //! `sigma_c` the noise of the rates `qc'` (rad/s). On the full state the configured floor
 //! covers it; on the sensor suite the navigation's estimate is noisier (14-bit encoders,
 //! a MEMS gyro: about 10 N m on the carrier's coordinate at 1 Hz) and the floor is widened
-//! by [`NOISE_SIGMAS`] of it ([`noise_floor`]): a false alarm re-times the mission.
+//! by [`NOISE_SIGMAS`] of it ([`noise_variance`]): a false alarm re-times the mission.
 
 use nalgebra::Matrix4;
 
@@ -30,30 +30,30 @@ use crate::real::{c, Real};
 /// Standard deviations of the residual's noise added to the floor.
 pub const NOISE_SIGMAS: f64 = 3.0;
 
-/// The floor per task coordinate: `floor + NOISE_SIGMAS k sqrt(sum_j (MX_ij s_j)^2)`,
-/// `s_j = sqrt(sum_l (J_jl sigma_l)^2)` the task rates' noise from the rates `qc'`'s
-/// `sigma` (the coordinates' errors taken as independent), `k` the observer's gain (1/s).
-pub fn noise_floor<T: Real>(
+/// The square of the floor's widening per task coordinate,
+/// `(NOISE_SIGMAS k)^2 sum_j MX_ij^2 sum_l J_jl^2 var_l`: the residual's noise from the
+/// rates `qc'` of variances `var` (the coordinates' errors taken as independent), `k` the
+/// observer's gain (1/s). In squares, so that the test needs no square root (a software
+/// routine on the Cortex-M: `Residual::update`).
+pub fn noise_variance<T: Real>(
     mass: &Matrix4<T>,
     jacobian: &Matrix4<T>,
-    sigma: &[T; 4],
+    var: &[T; 4],
     k: T,
-    floor: T,
 ) -> [T; 4] {
-    let s: [T; 4] = core::array::from_fn(|j| {
-        (0..4)
-            .fold(T::zero(), |a, l| {
-                let v = jacobian[(j, l)] * sigma[l];
-                a + v * v
-            })
-            .sqrt()
+    let task: [T; 4] = core::array::from_fn(|j| {
+        (0..4).fold(T::zero(), |a, l| {
+            let g = jacobian[(j, l)];
+            a + g * g * var[l]
+        })
     });
+    let gain = c::<T>(NOISE_SIGMAS) * k;
     core::array::from_fn(|i| {
         let f = (0..4).fold(T::zero(), |a, j| {
-            let v = mass[(i, j)] * s[j];
-            a + v * v
+            let m = mass[(i, j)];
+            a + m * m * task[j]
         });
-        floor + c::<T>(NOISE_SIGMAS) * k * f.sqrt()
+        gain * gain * f
     })
 }
 
@@ -83,7 +83,8 @@ impl<T: Real> Residual<T> {
     }
 
     /// Folds in the step's measured rate `x_d` (against the last expectation, if any) and
-    /// returns whether the residual, weighed by `mass` (`MX`), is beyond its bound;
+    /// returns whether the residual, weighed by `mass` (`MX`), is beyond its bound
+    /// (`floor` widened by the square root of `noise`, per coordinate);
     /// `expect` is this step's expected acceleration (`None`: its command was not met
     /// exactly). `gain` is `K dt` (the observer's gain per step, `< 1`).
     #[allow(clippy::too_many_arguments)]
@@ -95,7 +96,8 @@ impl<T: Real> Residual<T> {
         gain: T,
         dt: T,
         ratio: T,
-        floor: &[T; 4],
+        floor: T,
+        noise: &[T; 4],
     ) -> bool {
         let mut beyond = false;
         match self.last {
@@ -108,7 +110,9 @@ impl<T: Real> Residual<T> {
                 let fr = mass * nalgebra::Vector4::from(self.r);
                 let fa = mass * nalgebra::Vector4::from(self.a);
                 for i in 0..4 {
-                    beyond |= fr[i].abs() > ratio * fa[i].abs() + floor[i];
+                    // `|MX r| > ratio |MX a| + floor + sqrt(noise)`, in squares.
+                    let over = fr[i].abs() - ratio * fa[i].abs() - floor;
+                    beyond |= over > T::zero() && over * over > noise[i];
                 }
             }
             None => self.v = *x_d,
@@ -140,7 +144,7 @@ mod tests {
             let a = [0.1, -1.0, 0.5, 0.0];
             let mut any = false;
             for _ in 0..2000 {
-                any |= r.update(&v, Some(a), &mass, gain, dt, 0.5, &[5.0; 4]);
+                any |= r.update(&v, Some(a), &mass, gain, dt, 0.5, 5.0, &[0.0; 4]);
                 for i in 0..4 {
                     v[i] += delivered * a[i] * dt;
                 }
@@ -150,19 +154,20 @@ mod tests {
     }
 
     #[test]
-    fn the_noise_floor_is_the_floor_without_noise_and_widens_with_the_rates_noise() {
+    fn the_noise_widening_is_zero_without_noise_and_grows_with_the_rates_noise() {
         let mass =
             nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1170.0, 60.0, 70.0, 100.0));
         let j = nalgebra::Matrix4::<f64>::identity();
-        assert_eq!(noise_floor(&mass, &j, &[0.0; 4], 6.28, 10.0), [10.0; 4]);
-        let f = noise_floor(&mass, &j, &[1e-3, 0.0, 0.0, 0.0], 6.28, 10.0);
-        assert!((f[0] - (10.0 + NOISE_SIGMAS * 6.28 * 1170.0 * 1e-3)).abs() < 1e-9);
-        assert_eq!(f[1..], [10.0; 3]);
+        assert_eq!(noise_variance(&mass, &j, &[0.0; 4], 5.0), [0.0; 4]);
+        let v = noise_variance(&mass, &j, &[1e-6, 0.0, 0.0, 0.0], 5.0);
+        let want = NOISE_SIGMAS * 5.0 * 1170.0 * 1e-3;
+        assert!((v[0].sqrt() - want).abs() < 1e-9 * want);
+        assert_eq!(v[1..], [0.0; 3]);
         // A rate noise at the floor's scale: flagged with the plain floor, quiet with the
         // widened one, and a clipped command still flagged through it.
         let (dt, k) = (1e-3, core::f64::consts::TAU);
         let sigma = 2e-3;
-        let widened = noise_floor(&mass, &j, &[sigma; 4], k, 10.0);
+        let widened = noise_variance(&mass, &j, &[sigma * sigma; 4], k);
         let mut noise: u64 = 12345;
         let mut rng = move || {
             noise = noise
@@ -170,8 +175,8 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((noise >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
         };
-        for (delivered, floor, flagged) in [
-            (1.0, [10.0; 4], true),
+        for (delivered, widening, flagged) in [
+            (1.0, [0.0; 4], true),
             (1.0, widened, false),
             (0.0, widened, true),
         ] {
@@ -181,12 +186,12 @@ mod tests {
             let mut any = false;
             for _ in 0..3000 {
                 let measured: [f64; 4] = core::array::from_fn(|i| v[i] + sigma * rng());
-                any |= r.update(&measured, Some(a), &mass, k * dt, dt, 0.5, &floor);
+                any |= r.update(&measured, Some(a), &mass, k * dt, dt, 0.5, 10.0, &widening);
                 for i in 0..4 {
                     v[i] += delivered * a[i] * dt;
                 }
             }
-            assert_eq!(any, flagged, "delivered {delivered}, floor {floor:?}");
+            assert_eq!(any, flagged, "delivered {delivered}, widening {widening:?}");
         }
     }
 }

@@ -41,7 +41,7 @@ fn a_carrier_beyond_its_bound_gives_up_only_its_attitude_acceleration() {
             [-20.0, -1e3, -1e3, -1e3, -1e3, -1e3, -1e3],
             [20.0, 1e3, 1e3, 1e3, 1e3, 1e3, 1e3],
         );
-        let relief = task.generalized_force(&task.mass.column(0).into_owned());
+        let relief = task.carrier_relief();
         let free = distribute(
             &b,
             &tau_c,

@@ -18,7 +18,7 @@ use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::guidance::{momentum_about_com, transition_time, Shape};
 use crate::impedance::{Admittance, Discrete};
 use crate::law::{pd_force, ppc_error_acceleration};
-use crate::mismatch::{noise_floor, Residual};
+use crate::mismatch::{noise_variance, Residual};
 use crate::mission::{reference, replan, Reference, Stage, STAGE_3_START};
 use crate::model::{ModelError, RobotVector};
 use crate::nav::Measurements;
@@ -343,7 +343,7 @@ impl<T: Real> Controller<T> {
             }
             // Beyond the carrier's bound its attitude acceleration gives way, not the
             // plug's (distribution.rs "Relief of the carrier"): `JBt^T MX e0`.
-            let relief = task.generalized_force(&task.mass.column(0).into_owned());
+            let relief = task.carrier_relief();
             let Some(d) = distribute(&reduced.actuation, &tau_c, pref, &lo, &hi, Some(&relief))
             else {
                 return Err(Faults::DISTRIBUTION_SINGULAR);
@@ -379,13 +379,8 @@ impl<T: Real> Controller<T> {
                 };
                 let gain =
                     (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * dt).min(T::one());
-                let floor = noise_floor(
-                    &task.mass,
-                    &task.jacobian,
-                    &self.st.rate_noise,
-                    gain / dt,
-                    a.mismatch_floor,
-                );
+                let noise =
+                    noise_variance(&task.mass, &task.jacobian, &self.st.rate_noise, gain / dt);
                 let beyond = self.st.residual.update(
                     &p.x_d,
                     expect,
@@ -393,7 +388,8 @@ impl<T: Real> Controller<T> {
                     gain,
                     dt,
                     a.mismatch_ratio,
-                    &floor,
+                    a.mismatch_floor,
+                    &noise,
                 );
                 if beyond {
                     faults |= Faults::ACTUATOR_MISMATCH;

@@ -177,6 +177,13 @@ impl<T: Real> TaskModel<T> {
         let col = |i: usize| at(j, 1, i) * tau_x[1] + at(j, 2, i) * tau_x[2] + tau_x[3];
         Vector4::new(tau_x[0], col(1), col(2), col(3))
     }
+
+    /// `JBt^T MX e0`: the generalized force that changes the carrier's attitude
+    /// acceleration alone (by 1 rad/s^2), the plug's task acceleration not at all: the
+    /// direction along which the distribution relieves a carrier beyond its bound.
+    pub fn carrier_relief(&self) -> ReducedVector<T> {
+        self.generalized_force(&self.mass.column(0).into_owned())
+    }
 }
 
 #[cfg(test)]

@@ -292,11 +292,11 @@ impl<T: Real> Navigator<T> {
         &self.cfg
     }
 
-    /// Standard deviations of the estimated rates `qc' = [th0', th1', th2', th3']`
-    /// (rad/s): the carrier's tracked rate and the left arm's steady-state trackers.
+    /// Variances of the estimated rates `qc' = [th0', th1', th2', th3']` ((rad/s)^2): the
+    /// carrier's tracked rate and the left arm's steady-state trackers.
     pub fn rate_noise(&self) -> [T; 4] {
-        let j = self.left.std[1];
-        [self.attitude.tracked_var.max(T::zero()).sqrt(), j, j, j]
+        let j = self.left.std[1] * self.left.std[1];
+        [self.attitude.tracked_var.max(T::zero()), j, j, j]
     }
 
     /// The closed-form steady state a left-arm joint's filter converges to.
