@@ -17,9 +17,9 @@
 //! actuators, `p` the preference with the fixed ones at their limits. Seven actuators for
 //! four task coordinates leave three to fix: the iteration count is at most [`MAX_FIXED`],
 //! a constant (one 4x4 Cholesky factorization each), and the loop runs that many times
-//! whatever the data (a pass with nothing left to fix does nothing). This is how the arms
-//! relieve a weak carrier: its torque is fixed at the limit and the joints, through the
-//! closed chain, make up the rest of `tauc` where the geometry allows (`B W B^T` regular).
+//! whatever the data (a pass with nothing left to fix does nothing). This is how the
+//! other actuators relieve a weak joint: its torque is fixed at the limit and the rest,
+//! through the closed chain, make up `tauc` where the geometry allows (`B W B^T` regular).
 //!
 //! **Relief of the carrier** (**ours**): the carrier's generalized force comes from its
 //! own actuator alone (`B`'s first row is `[1, 0 .. 0]`: joint torques are internal and
