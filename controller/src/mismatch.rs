@@ -20,8 +20,9 @@
 //! `r` as `K sigma` (`v^` follows it only at `K`), so in force units as `K |MX J sigma_c|`,
 //! `sigma_c` the noise of the rates `qc'` (rad/s). On the full state the configured floor
 //! covers it; on the sensor suite the navigation's estimate is noisier (14-bit encoders,
-//! a MEMS gyro: about 10 N m on the carrier's coordinate at 1 Hz) and the floor is widened
-//! by [`NOISE_SIGMAS`] of it ([`noise_variance`]): a false alarm re-times the mission.
+//! a MEMS gyro: of the floor's order on the carrier's coordinate at 1 Hz) and the floor is
+//! widened by [`NOISE_SIGMAS`] of it ([`noise_variance`]): a false alarm re-times the
+//! mission.
 
 use nalgebra::Matrix4;
 

@@ -417,9 +417,9 @@ impl<T: Real> Controller<T> {
             if tr.iter().any(|t| t.clamped) {
                 faults |= Faults::FUNNEL_EDGE;
             }
-            // Anti-windup: while the demand is scaled down (or relieved) the sliding variable grows from
-            // what the actuators cannot give, not from model error; the network would learn
-            // the saturation (and feed it back as more demand).
+            // Anti-windup: while the demand is scaled down (or relieved) the sliding variable
+            // grows from what the actuators cannot give, not from model error; the network
+            // would learn the saturation (and feed it back as more demand).
             if use_rbf && saturation >= T::one() {
                 let learning = if iv.off_period() {
                     Learning::new(&cfg.rbf, dt)
