@@ -296,10 +296,6 @@ struct State<T: Real> {
     wheel: T,
     /// The dynamics' residual (mismatch detection).
     residual: Residual<T>,
-    /// Variances of the rates `qc'` the step was given ((rad/s)^2): the navigation's
-    /// estimate's on the sensor suite, 0 on the full state (the configured floor covers
-    /// its noise).
-    rate_noise: [T; 4],
     /// Steps called since construction, refused ones included (kept over Reset, like
     /// everything below: the record, not the loops' memory).
     steps: u64,
@@ -398,7 +394,6 @@ impl<T: Real> State<T> {
             shape: Shape::none(),
             wheel: T::zero(),
             residual: Residual::new(),
-            rate_noise: [T::zero(); 4],
             steps: 0,
             refused: 0,
             last_faults: Faults::NONE,

@@ -97,12 +97,10 @@ impl<T: Real> Controller<T> {
         if let Err(f) = self.prepare(s, k, iv) {
             return self.refuse(f);
         }
-        self.st.rate_noise = if flight {
-            self.nav.rate_noise()
-        } else {
-            [T::zero(); 4]
-        };
-        if let Err(f) = self.act(s.t, iv) {
+        // The variances of the rates `qc'` the laws are given: the navigation's on the
+        // sensor suite; none on the full state (the configured floor covers its noise).
+        let rate_noise = flight.then(|| self.nav.rate_noise());
+        if let Err(f) = self.act(s.t, iv, rate_noise.as_ref()) {
             return self.refuse(f);
         }
         self.record(s, flight)
@@ -257,8 +255,9 @@ impl<T: Real> Controller<T> {
 
     /// The funnel, the inner-loop law, the distribution over the actuators (bounded, with
     /// the squeeze regulator's preference), the mismatch monitor and the network update.
+    /// `rate_noise`: the variances of the rates `qc'` given (`None`: the full state).
     #[inline(never)]
-    fn act(&mut self, t: T, iv: &Interval<T>) -> Result<(), Faults> {
+    fn act(&mut self, t: T, iv: &Interval<T>, rate_noise: Option<&[T; 4]>) -> Result<(), Faults> {
         let cfg = &self.cfg;
         let dt = iv.dt;
         if iv.off_period() {
@@ -379,8 +378,9 @@ impl<T: Real> Controller<T> {
                 };
                 let gain =
                     (c::<T>(core::f64::consts::TAU) * a.mismatch_bandwidth * dt).min(T::one());
-                let noise =
-                    noise_variance(&task.mass, &task.jacobian, &self.st.rate_noise, gain / dt);
+                let noise = rate_noise.map_or([z; 4], |v| {
+                    noise_variance(&task.mass, &task.jacobian, v, gain / dt)
+                });
                 let beyond = self.st.residual.update(
                     &p.x_d,
                     expect,
