@@ -15,6 +15,7 @@
 //!
 //! Innovations beyond `gate` standard deviations are refused and counted.
 
+use crate::filter::track;
 use crate::real::{c, Real};
 
 /// Entries of the gyro-integral ring: the longest star-tracker latency in control steps
@@ -101,19 +102,17 @@ impl<T: Real> Attitude<T> {
     /// white noise is averaged over many steps, and a large `accel_noise` passes the reading
     /// through. Bounded time: no loop.
     pub fn track(&mut self, read: bool, accel: T, accel_noise: T, dt: T, arw: T) {
-        let predicted = self.tracked + accel * dt;
-        let q = accel_noise * dt;
-        let p = self.tracked_var + q * q;
-        if !read {
-            self.tracked = predicted;
-            self.tracked_var = p.min(c(1.0));
-            return;
-        }
         let r = (arw * arw / dt).max(c(1e-30));
-        // `p` infinite (no model): the reading itself.
-        let k = if p < c(1e30) { p / (p + r) } else { T::one() };
-        self.tracked = predicted + k * (self.rate - predicted);
-        self.tracked_var = (T::one() - k) * p;
+        let reading = read.then_some(self.rate);
+        (self.tracked, self.tracked_var) = track(
+            self.tracked,
+            self.tracked_var,
+            reading,
+            accel,
+            accel_noise,
+            dt,
+            r,
+        );
     }
 
     /// The star tracker's attitude `z`, sampled `lag` steps ago (`lag < RING`), noise

@@ -30,6 +30,7 @@ pub mod attitude;
 pub mod config;
 pub mod joints;
 pub mod offsets;
+pub mod propagation;
 pub mod solve;
 
 use nalgebra::{SMatrix, Vector2, Vector4};
@@ -43,6 +44,7 @@ pub use config::{NavConfig, NavConfigError};
 use attitude::{Attitude, StarUpdate};
 use joints::{Joint, Monitor, TrackerGains};
 use offsets::{Offsets, RowUpdate};
+use propagation::Propagation;
 
 /// Entries of the camera's ring of predicted plug poses: its longest latency in control
 /// steps plus one.
@@ -191,17 +193,8 @@ pub struct Navigator<T: Real> {
     attitude: Attitude<T>,
     joints: [Joint<T>; 6],
     offsets: Offsets<T>,
-    /// Model acceleration `qc''` of the last step's torques.
-    accel: Vector4<T>,
-    /// Decaying peak of `|qc''|` per left joint, and the decay per step.
-    accel_peak: [T; 3],
-    /// The same for the carrier's attitude.
-    carrier_peak: T,
-    peak_decay: T,
-    /// The torques the actuators are taken to deliver (lagged commands) and the lag's
-    /// coefficient per step.
-    delivered: [T; 7],
-    lag: T,
+    /// The model's acceleration `qc''` of the last step's torques, and its error.
+    propagation: Propagation<T>,
     /// `Mh11^-1 Mh12` (2x4) of the last step.
     momentum_map: SMatrix<T, 2, 4>,
     /// The grasp's angle closure ([`joints::angle_closure`]).
@@ -257,16 +250,7 @@ impl<T: Real> Navigator<T> {
             attitude: Attitude::new(cfg.gyro_bias_sigma),
             joints: [Joint::new(); 6],
             offsets: Offsets::new(cfg.offset_sigma),
-            accel: Vector4::zeros(),
-            accel_peak: [z; 3],
-            carrier_peak: z,
-            peak_decay: (-dt / cfg.model_accel_memory.max(dt)).exp(),
-            delivered: [z; 7],
-            lag: if cfg.actuator_bandwidth > z {
-                T::one() - (-c::<T>(core::f64::consts::TAU) * cfg.actuator_bandwidth * dt).exp()
-            } else {
-                T::one()
-            },
+            propagation: Propagation::new(&cfg, dt),
             momentum_map: SMatrix::zeros(),
             closure: joints::Closure::default(),
             camera_ring: [[z; 3]; CAMERA_RING],
@@ -346,9 +330,7 @@ impl<T: Real> Navigator<T> {
         }
         self.attitude
             .propagate(gyro, dt, cfg.gyro_arw, cfg.gyro_rrw);
-        let a0 = self.accel[0];
-        self.carrier_peak = a0.abs().max(self.carrier_peak * self.peak_decay);
-        let sa0 = cfg.carrier_accel_noise + cfg.model_accel_fraction * self.carrier_peak;
+        let (a0, sa0) = self.propagation.take(0, &cfg);
         self.attitude
             .track(gyro.is_some(), a0, sa0, dt, cfg.gyro_arw);
 
@@ -394,13 +376,10 @@ impl<T: Real> Navigator<T> {
         for j in 0..6 {
             let fresh = m.fresh.contains(Fresh::encoder(j));
             let reading = fresh.then_some(m.encoders[j]);
-            let (sa, a) = if j < 3 {
-                let a = self.accel[j + 1];
-                let peak = &mut self.accel_peak[j];
-                *peak = a.abs().max(*peak * self.peak_decay);
-                (cfg.model_accel_noise + cfg.model_accel_fraction * *peak, a)
+            let (a, sa) = if j < 3 {
+                self.propagation.take(j + 1, &cfg)
             } else {
-                (cfg.free_accel_noise, T::zero())
+                (T::zero(), cfg.free_accel_noise)
             };
             let offset = if cfg.offsets {
                 self.offsets.d[j]
@@ -442,7 +421,7 @@ impl<T: Real> Navigator<T> {
         let gate = c::<T>(8.0) * c::<T>(6.0).sqrt() * cfg.encoder_noise.max(c(1e-7));
         // Quiet: the model predicts no transient (the start's runs to rad/s^2; a stage's
         // ramps stay near 1e-2 rad/s^2).
-        let quiet = self.accel_peak.iter().all(|p| *p < c(0.1));
+        let quiet = self.propagation.peak[1..].iter().all(|p| *p < c(0.1));
         if joints::angle_closure(&mut self.joints, &mut self.closure, k, gate, quiet).is_some() {
             flags |= NavFlags::ENCODER_CLOSED;
         }
@@ -503,16 +482,8 @@ impl<T: Real> Navigator<T> {
         fe: T,
         torques: &[T; 7],
     ) {
-        for (d, t) in self.delivered.iter_mut().zip(torques) {
-            *d += self.lag * (*t - *d);
-        }
-        let tau = SMatrix::<T, 7, 1>::from(self.delivered);
-        match solve::spd4(mc, &(actuation * tau - bc + jy * fe)) {
-            Some(a) => self.accel = a,
-            None => {
-                self.accel = Vector4::zeros();
-                self.flags |= NavFlags::NO_MODEL;
-            }
+        if !self.propagation.feed(mc, bc, actuation, jy, fe, torques) {
+            self.flags |= NavFlags::NO_MODEL;
         }
         self.momentum_map = schur.transpose();
         if let Some(slot) = self.camera_ring.get_mut(self.steps as usize % CAMERA_RING) {
@@ -526,7 +497,7 @@ impl<T: Real> Navigator<T> {
 
     /// A step without feedback (refused by the laws): no acceleration is known.
     pub fn no_feedback(&mut self) {
-        self.accel = Vector4::zeros();
+        self.propagation.clear();
         self.count();
     }
 
