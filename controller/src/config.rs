@@ -256,14 +256,25 @@ pub struct FilterConfig<T> {
     /// Bandwidth of the first-order low-pass on the nine measured rates `q'` (Hz); `0` =
     /// off (the rates are used as measured).
     pub rate_bandwidth: T,
+    /// White noise of the measured rates `qc'` (rad/s, 1 sigma per sample, the sensors'
+    /// datasheet figure; **ours**): above 0 those four rates are tracked with the model's
+    /// acceleration (`filter::RateTracker`, the navigation's model-error figures) in place
+    /// of the low-pass; `0` = off. The full-state input only (the sensor suite's
+    /// navigation tracks its own).
+    pub rate_noise: T,
+    /// Random walk of the model's acceleration error the rate tracker estimates
+    /// (rad/s^2/sqrt(s); **ours**): how fast a persistent model error may change.
+    pub accel_walk: T,
 }
 
 impl<T: Real> FilterConfig<T> {
-    /// Both filters off (the measurements used as they come).
+    /// Every filter off (the measurements used as they come).
     pub fn off() -> Self {
         Self {
             angle_bandwidth: T::zero(),
             rate_bandwidth: T::zero(),
+            rate_noise: T::zero(),
+            accel_walk: c(0.1),
         }
     }
 }
@@ -771,6 +782,8 @@ impl<T: Real> Config<T> {
             key_name!("filter.rate_bandwidth"),
             self.filter.rate_bandwidth,
         )?;
+        non_negative(key_name!("filter.rate_noise"), self.filter.rate_noise)?;
+        non_negative(key_name!("filter.accel_walk"), self.filter.accel_walk)?;
         for (name, v) in key_names!("squeeze.setpoint", 3)
             .iter()
             .zip(self.squeeze.setpoint)

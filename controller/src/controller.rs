@@ -39,11 +39,12 @@ use crate::config::{Config, ConfigError};
 use crate::contact::{Estimator, PlanStiffness};
 use crate::events::{latch_events, Event, EventId, EventQueue, Severity};
 use crate::faults::{FaultCounters, Faults};
-use crate::filter::{CoordinateFilter, RateFilter};
+use crate::filter::{CoordinateFilter, RateFilter, RateTracker};
 use crate::guidance::Shape;
 use crate::impedance::{Admittance, Discrete};
 use crate::mismatch::Residual;
 use crate::mission::Stage;
+use crate::nav::propagation::Propagation;
 use crate::nav::{NavConfig, NavConfigError, NavTelemetry, Navigator};
 use crate::rbf::{Basis, Learning, Weights, NEURONS};
 use crate::real::{c, Real};
@@ -289,6 +290,9 @@ struct State<T: Real> {
     stage: Stage,
     rate_filter: RateFilter<T>,
     coordinate_filter: CoordinateFilter<T>,
+    /// The full state's rates tracked with the model, and that model's acceleration.
+    rate_tracker: RateTracker<T>,
+    propagation: Propagation<T>,
     /// The start transition in force (shaped guidance).
     shape: Shape<T>,
     /// Momentum the carrier's wheel has taken from the commanded `tau0` (N m s; kept over
@@ -391,6 +395,8 @@ impl<T: Real> State<T> {
             stage: Stage::Stabilize,
             rate_filter: RateFilter::new(),
             coordinate_filter: CoordinateFilter::new(),
+            rate_tracker: RateTracker::new(),
+            propagation: Propagation::new(&cfg.nav, cfg.dt),
             shape: Shape::none(),
             wheel: T::zero(),
             residual: Residual::new(),
@@ -527,6 +533,11 @@ impl<T: Real> Controller<T> {
     /// The RBF weights.
     pub fn weights(&self) -> &Weights<T> {
         &self.st.weights
+    }
+
+    /// The full state's rate tracker (`filter.rate_noise`; at rest when off).
+    pub fn rate_tracker(&self) -> &RateTracker<T> {
+        &self.st.rate_tracker
     }
 
     /// Telemetry of the last step taken: a refused step leaves it as it was (its state is

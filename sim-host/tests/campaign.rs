@@ -406,13 +406,21 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
     let load = |name: &str| Campaign::load(&dir.join(name)).unwrap();
     let (paper, ratings) = (load("paper-dispersions.toml"), load("flight-ratings.toml"));
-    // flight-actuators.toml: the paper's dispersions, then the ratings, then its own (none).
+    // flight-actuators.toml: the paper's dispersions, then the ratings, then its own (none);
+    // the ratings' ties, then its own (the rates' noise told to the tracker).
     let fa = load("flight-actuators.toml");
     let mut want = paper.config.dispersion.clone();
     want.extend(ratings.config.dispersion.iter().cloned());
     assert_eq!(fa.config.dispersion, want);
     assert_eq!(fa.config.correlated, paper.config.correlated);
-    assert_eq!(fa.config.tie, ratings.config.tie);
+    let n = ratings.config.tie.len();
+    assert_eq!(fa.config.tie[..n], ratings.config.tie[..]);
+    assert_eq!(fa.config.tie.len(), n + 1);
+    for i in 0..3 {
+        let (_, _, s) = fa.scenario(i).unwrap();
+        assert!(s.noise.rate > 0.0);
+        assert_eq!(s.controller.filter.rate_noise, s.noise.rate);
+    }
     assert!(fa.config.dispersions_from.is_empty());
     // Its own settings, not the named files'.
     assert_eq!(fa.config.name, "flight actuators");

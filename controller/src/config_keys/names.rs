@@ -284,7 +284,11 @@ covers!(
         period_tolerance
     ]
 );
-covers!(FilterConfig, "filter.", [angle_bandwidth, rate_bandwidth]);
+covers!(
+    FilterConfig,
+    "filter.",
+    [angle_bandwidth, rate_bandwidth, rate_noise, accel_walk]
+);
 covers!(SqueezeConfig, "squeeze.", [enabled, setpoint, band]);
 covers!(
     ActuatorModel,

@@ -94,13 +94,21 @@ impl<T: Real> Controller<T> {
         iv: &Interval<T>,
         flight: bool,
     ) -> Output<T> {
-        if let Err(f) = self.prepare(s, k, iv) {
+        if let Err(f) = self.prepare(s, k, iv, flight) {
+            self.st.propagation.clear();
             return self.refuse(f);
         }
         // The variances of the rates `qc'` the laws are given: the navigation's on the
-        // sensor suite; none on the full state (the configured floor covers its noise).
-        let rate_noise = flight.then(|| self.nav.rate_noise());
+        // sensor suite, the tracker's on a tracked full state; none on the full state as
+        // measured (the configured floor covers its noise).
+        let rate_noise = if flight {
+            Some(self.nav.rate_noise())
+        } else {
+            self.tracking(flight)
+                .then(|| self.st.rate_tracker.variances())
+        };
         if let Err(f) = self.act(s.t, iv, rate_noise.as_ref()) {
+            self.st.propagation.clear();
             return self.refuse(f);
         }
         self.record(s, flight)
@@ -112,7 +120,13 @@ impl<T: Real> Controller<T> {
     /// `iv`: the step's interval (its time faults refuse it unless the frame is already
     /// refused as non-finite; `OFF_PERIOD` goes on with the step).
     #[inline(never)]
-    fn prepare(&mut self, s: &Sensors<T>, k: Option<u64>, iv: &Interval<T>) -> Result<(), Faults> {
+    fn prepare(
+        &mut self,
+        s: &Sensors<T>,
+        k: Option<u64>,
+        iv: &Interval<T>,
+        flight: bool,
+    ) -> Result<(), Faults> {
         let input = self.check(s);
         if input.contains(Faults::INPUT_NON_FINITE) {
             return Err(input);
@@ -124,7 +138,7 @@ impl<T: Real> Controller<T> {
         self.st.last_t = Some(s.t);
         self.st.last_k = k;
         let dt = iv.dt;
-        let (q, qd) = self.filtered(s, dt);
+        let (q, qd) = self.filtered(s, dt, flight);
         // Borrowed, not copied: the configuration is read-only during a step.
         let cfg = &self.cfg;
         let mission = reference(&cfg.mission, s.t);
@@ -482,6 +496,13 @@ impl<T: Real> Controller<T> {
                 p.fe_used,
                 &cmd.torques,
             );
+        } else if self.tracking(flight) {
+            let jy = task.jacobian.row(2).transpose();
+            let (mc, bc, b) = (&reduced.mc, &reduced.bc, &reduced.actuation);
+            let _ = self
+                .st
+                .propagation
+                .feed(mc, bc, b, &jy, p.fe_used, &cmd.torques);
         }
 
         self.st.telemetry = Telemetry {
@@ -512,17 +533,38 @@ impl<T: Real> Controller<T> {
         self.finish(torques, faults, margin, saturation)
     }
 
+    /// The full state's rates `qc'` are tracked with the model (`filter.rate_noise`).
+    fn tracking(&self, flight: bool) -> bool {
+        !flight && self.cfg.filter.rate_noise > T::zero()
+    }
+
     /// The measurements after the configured filters (docs/CONTROLLER.md "Measurement
-    /// noise") over the step's interval `dt`; the frame as measured when both are off.
-    fn filtered(&mut self, s: &Sensors<T>, dt: T) -> ([T; 9], [T; 9]) {
+    /// noise") over the step's interval `dt`; the frame as measured when all are off. A
+    /// tracked `qc'` replaces the low-pass's on those four rates and feeds the
+    /// complementary filter (else the rates as measured do).
+    fn filtered(&mut self, s: &Sensors<T>, dt: T, flight: bool) -> ([T; 9], [T; 9]) {
+        let tracking = self.tracking(flight);
         let f = &self.cfg.filter;
-        let q = match coefficient(f.angle_bandwidth, dt) {
-            Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, &s.qd),
-            None => s.q,
-        };
-        let qd = match coefficient(f.rate_bandwidth, dt) {
+        let mut qd = match coefficient(f.rate_bandwidth, dt) {
             Some(a) => self.st.rate_filter.update(a, &s.qd),
             None => s.qd,
+        };
+        if tracking {
+            let nav = &self.cfg.nav;
+            let accel = core::array::from_fn(|i| self.st.propagation.take(i, nav));
+            let u = [s.qd[2], s.qd[3], s.qd[4], s.qd[5]];
+            let tracked = self
+                .st
+                .rate_tracker
+                .update(&u, &accel, f.rate_noise, f.accel_walk, dt);
+            for (i, r) in tracked.iter().enumerate() {
+                qd[2 + i] = *r;
+            }
+        }
+        let rates = if tracking { &qd } else { &s.qd };
+        let q = match coefficient(f.angle_bandwidth, dt) {
+            Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, rates),
+            None => s.q,
         };
         (q, qd)
     }
