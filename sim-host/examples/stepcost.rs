@@ -154,6 +154,17 @@ fn main() {
     let mut s = next(base);
     s.qd[3] = 1.0;
     cases.push(("saturation", sat, s));
+    // The full state's rates tracked with the model within the flight profile's limits.
+    let mut tracked = scenario.controller;
+    tracked.filter.rate_noise = 2e-3;
+    tracked.torque_limit = [10.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0];
+    let mut trk = Controller::new(tracked).unwrap();
+    for k in 0..=10_000u32 {
+        let mut s = base;
+        s.t = f64::from(k) * 1e-3;
+        trk.step(&s);
+    }
+    cases.push(("tracked", trk, next(base)));
     let mut s = next(base);
     s.qd[5] = f64::NAN;
     cases.push(("fault: NaN input", warm.clone(), s));

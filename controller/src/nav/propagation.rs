@@ -50,17 +50,18 @@ impl<T: Real> Propagation<T> {
 
     /// Coordinate `i`'s acceleration and its error (1 sigma) for this step's propagation;
     /// advances that coordinate's peak (call once per coordinate and step).
+    #[inline]
     pub fn take(&mut self, i: usize, cfg: &NavConfig<T>) -> (T, T) {
-        let (a, floor) = match i {
-            0 => (self.accel[0], cfg.carrier_accel_noise),
-            _ => (self.accel[i.min(3)], cfg.model_accel_noise),
+        let i = i.min(3);
+        let floor = if i == 0 {
+            cfg.carrier_accel_noise
+        } else {
+            cfg.model_accel_noise
         };
-        let mut sigma = floor;
-        if let Some(peak) = self.peak.get_mut(i) {
-            *peak = a.abs().max(*peak * self.decay);
-            sigma = floor + cfg.model_accel_fraction * *peak;
-        }
-        (a, sigma)
+        let a = self.accel[i];
+        let peak = a.abs().max(self.peak[i] * self.decay);
+        self.peak[i] = peak;
+        (a, floor + cfg.model_accel_fraction * peak)
     }
 
     /// After the laws: the acceleration of the commanded `torques` (through the lag) on
