@@ -426,6 +426,10 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     assert_eq!(fa.config.name, "flight actuators");
     assert_eq!(fa.config.controllers, ["ppc", "pd"]);
     assert!(fa.base.controller.torque_limit[0].is_finite());
+    // Its base: the flight profile (the carrier's slope) with the full state's tracker
+    // figure, not the navigation's (docs/CONTROLLER.md "Measurement noise").
+    assert_eq!(fa.base.controller.nav.model_accel_noise, 0.3);
+    assert_eq!(fa.base.controller.ppc.slope, [2.0, 5.0, 5.0, 5.0]);
     // The effective campaign an output holds is whole: it names no other file.
     let written = toml::to_string_pretty(&fa.config).unwrap();
     assert!(!written.contains("dispersions_from"));
@@ -433,6 +437,9 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     assert_eq!(again.config.dispersion, fa.config.dispersion);
     // flight.toml: the suite's dispersions and the ratings over the suite's base.
     let flight = load("flight.toml");
+    // The suite keeps its navigation's figure (spacecraft.toml); the profile's slope.
+    assert_eq!(flight.base.controller.nav.model_accel_noise, 0.5);
+    assert_eq!(flight.base.controller.ppc.slope, [2.0, 5.0, 5.0, 5.0]);
     let sensors = load("flight-sensors.toml");
     assert_eq!(
         flight.config.dispersion.len(),
