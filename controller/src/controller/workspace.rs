@@ -11,7 +11,7 @@ use crate::faults::Faults;
 use crate::impedance::Admittance;
 use crate::mission::{reference, Reference};
 use crate::model::{
-    reduced_model_in, task_model, ModelError, Params, ReducedModel, RobotVector, TaskModel,
+    reduced_model_in, task_model_in, ModelError, Params, ReducedModel, RobotVector, TaskModel,
 };
 use crate::rbf::NEURONS;
 use crate::real::Real;
@@ -139,7 +139,6 @@ impl<T: Real> Workspace<T> {
         qd: &RobotVector<T>,
     ) -> Result<(), ModelError> {
         reduced_model_in(p, q, qd, &mut self.reduced)?;
-        self.task = task_model(p, q, qd, &self.reduced)?;
-        Ok(())
+        task_model_in(p, q, qd, &self.reduced, &mut self.task)
     }
 }

@@ -141,6 +141,26 @@ impl<T: Real> ArmFrame<T> {
         side: Side,
         carrier: &Vector2<T>,
     ) -> Self {
+        let z = Vector2::zeros();
+        let mut f = Self {
+            side,
+            angle: [T::zero(); 4],
+            axis: [z; 4],
+            pivot: [z; 5],
+        };
+        f.set_with_carrier_axis(p, q, side, carrier);
+        f
+    }
+
+    /// [`ArmFrame::with_carrier_axis`] written in place, entry by entry (a frame returned
+    /// and moved is a 92-byte `memcpy` on the Cortex-M4F).
+    pub fn set_with_carrier_axis(
+        &mut self,
+        p: &Params<T>,
+        q: &RobotVector<T>,
+        side: Side,
+        carrier: &Vector2<T>,
+    ) {
         let j = side.first_joint();
         let l = side.first_link();
         let mount = match side {
@@ -151,18 +171,18 @@ impl<T: Real> ArmFrame<T> {
         let a1 = a0 + q[j];
         let a2 = a1 + q[j + 1];
         let a3 = a2 + q[j + 2];
-        let axis = [*carrier, unit(a1), unit(a2), unit(a3)];
+        self.side = side;
+        self.angle = [a0, a1, a2, a3];
+        self.axis[0] = *carrier;
+        self.axis[1] = unit(a1);
+        self.axis[2] = unit(a2);
+        self.axis[3] = unit(a3);
         let o0 = Vector2::new(q[0], q[1]);
-        let p1 = o0 + unit(a0 + mount) * p.mount_radius;
-        let p2 = p1 + axis[1] * p.links[l].length;
-        let p3 = p2 + axis[2] * p.links[l + 1].length;
-        let p4 = p3 + axis[3] * p.links[l + 2].length;
-        Self {
-            side,
-            angle: [a0, a1, a2, a3],
-            axis,
-            pivot: [o0, p1, p2, p3, p4],
-        }
+        self.pivot[0] = o0;
+        self.pivot[1] = o0 + unit(a0 + mount) * p.mount_radius;
+        self.pivot[2] = self.pivot[1] + self.axis[1] * p.links[l].length;
+        self.pivot[3] = self.pivot[2] + self.axis[2] * p.links[l + 1].length;
+        self.pivot[4] = self.pivot[3] + self.axis[3] * p.links[l + 2].length;
     }
 
     /// The same arm seen from the carrier frame (origin O0, x along the carrier's x0 axis):
@@ -254,6 +274,16 @@ impl<T: Real> Kinematics<T> {
             left: ArmFrame::with_carrier_axis(p, q, Side::Left, &carrier),
             right: ArmFrame::with_carrier_axis(p, q, Side::Right, &carrier),
         }
+    }
+
+    /// [`Kinematics::new`] in place: each arm's frame returned straight into its field (the
+    /// whole built on the stack and moved is a 184-byte `memcpy`, about 230 instructions a
+    /// step on the Cortex-M4F).
+    pub fn set(&mut self, p: &Params<T>, q: &RobotVector<T>) {
+        let carrier = unit(q[TH0]);
+        self.left.set_with_carrier_axis(p, q, Side::Left, &carrier);
+        self.right
+            .set_with_carrier_axis(p, q, Side::Right, &carrier);
     }
 
     /// The frame of one arm.

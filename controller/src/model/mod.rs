@@ -24,4 +24,4 @@ pub use dynamics::{free_floating, FreeFloating};
 pub use kinematics::{RobotVector, Side, TargetVector};
 pub use params::{Link, ParamError, ParamErrorKind, Params};
 pub use reduced::{reduced_model, reduced_model_in, ReducedModel, Torques};
-pub use task::{task_model, task_vector, TaskModel, TaskVector};
+pub use task::{task_model, task_model_in, task_vector, TaskModel, TaskVector};

@@ -65,7 +65,7 @@ pub fn reduced_model_in<T: Real>(
     check_finite(q)?;
     check_finite(qd)?;
     let qld: IndependentVector<T> = segment(qd, 0);
-    out.kinematics = Kinematics::new(p, q);
+    out.kinematics.set(p, q);
     out.map = velocity_map_of(p, &out.kinematics, &qld)?;
     let (m, bh) = projected_dynamics(p, &out.kinematics, &out.map);
     // tau = [tau0, tau1..tau6] acts on q[2..9].

@@ -114,6 +114,30 @@ pub fn task_model<T: Real>(
     qd: &RobotVector<T>,
     reduced: &ReducedModel<T>,
 ) -> Result<TaskModel<T>, ModelError> {
+    let z = Matrix4::zeros();
+    let mut out = TaskModel {
+        x: Vector4::zeros(),
+        xd: Vector4::zeros(),
+        jacobian: z,
+        jacobian_inv: z,
+        jacobian_bias: Vector4::zeros(),
+        mass: z,
+        bias: Vector4::zeros(),
+    };
+    task_model_in(p, q, qd, reduced, &mut out)?;
+    Ok(out)
+}
+
+/// [`task_model`] written in place (the controller's step: no 256-byte model built on the
+/// stack and copied, a `memcpy` of about 230 instructions on the Cortex-M4F). On an error
+/// `out` is left as it was.
+pub fn task_model_in<T: Real>(
+    p: &Params<T>,
+    q: &RobotVector<T>,
+    qd: &RobotVector<T>,
+    reduced: &ReducedModel<T>,
+    out: &mut TaskModel<T>,
+) -> Result<(), ModelError> {
     let arm = reduced.kinematics.left.in_carrier_frame();
     let (jacobian, jacobian_bias, tip) = jacobian_of(p, &arm, qd);
     let j3: Matrix3<T> = block(&jacobian, 1, 1);
@@ -133,15 +157,14 @@ pub fn task_model<T: Real>(
     // `Mc JBt^-1 JBt' qc'`: `JBt' qc'` is zero in its first and last entries.
     let mc_jinv_bias = mc_jinv.column(1) * jacobian_bias[1] + mc_jinv.column(2) * jacobian_bias[2];
     let qcd: ReducedVector<T> = segment(qd, 2);
-    Ok(TaskModel {
-        x: Vector4::new(q[2], tip.x, tip.y, q[3] + q[4] + q[5]),
-        xd: jacobian * qcd,
-        jacobian,
-        jacobian_inv,
-        jacobian_bias,
-        mass: inv_transpose_mul(&j3_inv, &mc_jinv),
-        bias: inv_transpose_mul(&j3_inv, &(reduced.bc - mc_jinv_bias)),
-    })
+    out.x = Vector4::new(q[2], tip.x, tip.y, q[3] + q[4] + q[5]);
+    out.xd = jacobian * qcd;
+    out.jacobian = jacobian;
+    out.jacobian_inv = jacobian_inv;
+    out.jacobian_bias = jacobian_bias;
+    out.mass = inv_transpose_mul(&j3_inv, &mc_jinv);
+    out.bias = inv_transpose_mul(&j3_inv, &(reduced.bc - mc_jinv_bias));
+    Ok(())
 }
 
 /// Entry `(r, c)` of `m` (panic-free: the indices are computed).
