@@ -41,14 +41,14 @@ void dsr_fatal_error(const char *file, size_t file_len, uint32_t line);
 
 // Minor version: additions that keep every older caller working (new functions, new
 // codes, fields appended to a versioned struct).
-#define DSR_VERSION_MINOR 6u
+#define DSR_VERSION_MINOR 7u
 
 // Patch version: fixes without any interface change.
 #define DSR_VERSION_PATCH 0u
 
 // `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 // (the linked library) at start-up.
-#define DSR_VERSION 67072u
+#define DSR_VERSION 67328u
 
 // Mode: motors off, waiting for `motor_start` (auto-enable) or an Enable command.
 #define DSR_MODE_STANDBY 0u
@@ -1211,6 +1211,7 @@ const struct dsr_build_identity *dsr_build_info(void);
 #define DSR_KEY_FILTER_ANGLE_BANDWIDTH 0x0B01u  // filter.angle_bandwidth
 #define DSR_KEY_FILTER_RATE_NOISE 0x0B02u  // filter.rate_noise
 #define DSR_KEY_FILTER_ACCEL_WALK 0x0B03u  // filter.accel_walk
+#define DSR_KEY_FILTER_ANGLE_NOISE 0x0B04u  // filter.angle_noise
 #define DSR_KEY_ACTUATORS_WHEEL_MOMENTUM 0x0C00u  // actuators.wheel_momentum
 #define DSR_KEY_ACTUATORS_DUMPING 0x0C01u  // actuators.dumping
 #define DSR_KEY_ACTUATORS_SHAPED_START 0x0C02u  // actuators.shaped_start

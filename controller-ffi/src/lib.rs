@@ -77,12 +77,12 @@ pub use self::types::*;
 pub const DSR_VERSION_MAJOR: u32 = 1u32;
 /// Minor version: additions that keep every older caller working (new functions, new
 /// codes, fields appended to a versioned struct).
-pub const DSR_VERSION_MINOR: u32 = 6u32;
+pub const DSR_VERSION_MINOR: u32 = 7u32;
 /// Patch version: fixes without any interface change.
 pub const DSR_VERSION_PATCH: u32 = 0u32;
 /// `major << 16 | minor << 8 | patch` of this header; compare with [`dsr_version`]
 /// (the linked library) at start-up.
-pub const DSR_VERSION: u32 = 0x0001_0600u32;
+pub const DSR_VERSION: u32 = 0x0001_0700u32;
 
 const _: () = assert!(
     DSR_VERSION == (DSR_VERSION_MAJOR << 16) | (DSR_VERSION_MINOR << 8) | DSR_VERSION_PATCH

@@ -265,6 +265,11 @@ pub struct FilterConfig<T> {
     /// Random walk of the model's acceleration error the rate tracker estimates
     /// (rad/s^2/sqrt(s); **ours**): how fast a persistent model error may change.
     pub accel_walk: T,
+    /// White noise of the measured coordinates `qc` (rad, 1 sigma per sample, the
+    /// sensors' datasheet figure; **ours**): above 0, with `rate_noise`, the tracker also
+    /// reads the four coordinates (a three-state filter per coordinate: angle, rate, model
+    /// acceleration error), and its angles replace the complementary filter's; `0` = off.
+    pub angle_noise: T,
 }
 
 impl<T: Real> FilterConfig<T> {
@@ -275,6 +280,7 @@ impl<T: Real> FilterConfig<T> {
             rate_bandwidth: T::zero(),
             rate_noise: T::zero(),
             accel_walk: c(0.1),
+            angle_noise: T::zero(),
         }
     }
 }
@@ -784,6 +790,7 @@ impl<T: Real> Config<T> {
         )?;
         non_negative(key_name!("filter.rate_noise"), self.filter.rate_noise)?;
         non_negative(key_name!("filter.accel_walk"), self.filter.accel_walk)?;
+        non_negative(key_name!("filter.angle_noise"), self.filter.angle_noise)?;
         for (name, v) in key_names!("squeeze.setpoint", 3)
             .iter()
             .zip(self.squeeze.setpoint)

@@ -290,7 +290,8 @@ struct State<T: Real> {
     stage: Stage,
     rate_filter: RateFilter<T>,
     coordinate_filter: CoordinateFilter<T>,
-    /// The full state's rates tracked with the model, and that model's acceleration.
+    /// The full state's rates (and coordinates) tracked with the model, and that model's
+    /// acceleration.
     rate_tracker: RateTracker<T>,
     propagation: Propagation<T>,
     /// The start transition in force (shaped guidance).

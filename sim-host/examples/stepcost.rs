@@ -154,9 +154,11 @@ fn main() {
     let mut s = next(base);
     s.qd[3] = 1.0;
     cases.push(("saturation", sat, s));
-    // The full state's rates tracked with the model within the flight profile's limits.
+    // The full state's coordinates and rates tracked with the model within the flight
+    // profile's limits.
     let mut tracked = scenario.controller;
     tracked.filter.rate_noise = 2e-3;
+    tracked.filter.angle_noise = 1e-4;
     tracked.torque_limit = [10.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0];
     let mut trk = Controller::new(tracked).unwrap();
     for k in 0..=10_000u32 {

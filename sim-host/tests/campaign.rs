@@ -407,7 +407,7 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     let load = |name: &str| Campaign::load(&dir.join(name)).unwrap();
     let (paper, ratings) = (load("paper-dispersions.toml"), load("flight-ratings.toml"));
     // flight-actuators.toml: the paper's dispersions, then the ratings, then its own (none);
-    // the ratings' ties, then its own (the rates' noise told to the tracker).
+    // the ratings' ties, then its own (the rates' and the angles' noise told to the tracker).
     let fa = load("flight-actuators.toml");
     let mut want = paper.config.dispersion.clone();
     want.extend(ratings.config.dispersion.iter().cloned());
@@ -415,11 +415,12 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     assert_eq!(fa.config.correlated, paper.config.correlated);
     let n = ratings.config.tie.len();
     assert_eq!(fa.config.tie[..n], ratings.config.tie[..]);
-    assert_eq!(fa.config.tie.len(), n + 1);
+    assert_eq!(fa.config.tie.len(), n + 2);
     for i in 0..3 {
         let (_, _, s) = fa.scenario(i).unwrap();
-        assert!(s.noise.rate > 0.0);
+        assert!(s.noise.rate > 0.0 && s.noise.angle > 0.0);
         assert_eq!(s.controller.filter.rate_noise, s.noise.rate);
+        assert_eq!(s.controller.filter.angle_noise, s.noise.angle);
     }
     assert!(fa.config.dispersions_from.is_empty());
     // Its own settings, not the named files'.
@@ -428,7 +429,7 @@ fn dispersions_from_draws_the_named_files_lists_first_and_refuses_cycles_and_bad
     assert!(fa.base.controller.torque_limit[0].is_finite());
     // Its base: the flight profile (the carrier's slope) with the full state's tracker
     // figure, not the navigation's (docs/CONTROLLER.md "Measurement noise").
-    assert_eq!(fa.base.controller.nav.model_accel_noise, 0.3);
+    assert_eq!(fa.base.controller.nav.model_accel_noise, 0.1);
     assert_eq!(fa.base.controller.ppc.slope, [2.0, 5.0, 5.0, 5.0]);
     // The effective campaign an output holds is whole: it names no other file.
     let written = toml::to_string_pretty(&fa.config).unwrap();

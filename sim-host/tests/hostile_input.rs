@@ -347,7 +347,9 @@ fn an_interrupted_run_replaces_the_old_results_and_is_marked_incomplete() -> R {
     expect(&f, 0, "")?;
     let results = dir.join("results");
     assert!(results.join("COMPLETE").exists());
-    let child = sim_host(&["run", "--quiet"], &dir)
+    // 300 s of flight (the mission, then its hold): long enough to be interrupted on a
+    // fast machine too (the 25 s mission flies in 0.2 s on a 2-core AMD EPYC).
+    let child = sim_host(&["run", "--quiet", "--duration", "300"], &dir)
         .spawn()
         .map_err(|e| e.to_string())?;
     let pid = child.id();
@@ -380,7 +382,7 @@ fn an_interrupted_run_replaces_the_old_results_and_is_marked_incomplete() -> R {
         s["run"]["steps_flown"].as_u64(),
         "trace rows and the summary disagree"
     );
-    assert!(rows.len() > 2 && rows.len() < 25_002);
+    assert!(rows.len() > 2 && rows.len() < 300_002);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .map_err(|e| e.to_string())?
         .filter_map(Result::ok)

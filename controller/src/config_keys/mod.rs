@@ -291,7 +291,7 @@ macro_rules! key_table {
 }
 
 /// Number of keys.
-pub const KEY_COUNT: usize = 187;
+pub const KEY_COUNT: usize = 188;
 
 key_table! {
     0x0001, "dt", Num, (dt);
@@ -437,6 +437,7 @@ key_table! {
     0x0B01, "filter.angle_bandwidth", Num, (filter.angle_bandwidth);
     0x0B02, "filter.rate_noise", Num, (filter.rate_noise);
     0x0B03, "filter.accel_walk", Num, (filter.accel_walk);
+    0x0B04, "filter.angle_noise", Num, (filter.angle_noise);
     0x0C00, "actuators.wheel_momentum", Lim, (actuators.wheel_momentum);
     0x0C01, "actuators.dumping", Flag, (actuators.dumping);
     0x0C02, "actuators.shaped_start", Flag, (actuators.shaped_start);

@@ -287,7 +287,13 @@ covers!(
 covers!(
     FilterConfig,
     "filter.",
-    [angle_bandwidth, rate_bandwidth, rate_noise, accel_walk]
+    [
+        angle_bandwidth,
+        rate_bandwidth,
+        rate_noise,
+        accel_walk,
+        angle_noise
+    ]
 );
 covers!(SqueezeConfig, "squeeze.", [enabled, setpoint, band]);
 covers!(

@@ -6,14 +6,14 @@
 
 use nalgebra::Vector4;
 
-use super::{ContactTelemetry, Controller, Mode, Output, Sensors, Telemetry};
+use super::{ContactTelemetry, Controller, Mode, Output, Sensors};
 use crate::cadence::Interval;
 use crate::config::{LawKind, MissionMode};
 use crate::contact::{ContactSample, EstimatorFlags};
 use crate::distribution::distribute;
 use crate::events::{EventId, Severity};
 use crate::faults::Faults;
-use crate::filter::coefficient;
+use crate::filter::{coefficient, Reading};
 use crate::funnel::{initial_mu0, performance, transform, Transformed};
 use crate::guidance::{momentum_about_com, transition_time, Shape};
 use crate::impedance::{Admittance, Discrete};
@@ -505,29 +505,30 @@ impl<T: Real> Controller<T> {
                 .feed(mc, bc, b, &jy, p.fe_used, &cmd.torques);
         }
 
-        self.st.telemetry = Telemetry {
-            x: p.x,
-            x_d: p.x_d,
-            x_plan: p.plan.x,
-            xc: p.xc,
-            e: p.e,
-            e_d: p.e_d,
-            mu: cmd.mu,
-            s: cmd.s,
-            w_norm: self.st.w_norm,
-            rho: cmd.rho,
-            fe: s.fe,
-            fd: p.reference.force,
-            tau_x: cmd.tau_x,
-            contact: ContactTelemetry {
-                depth: p.depth,
-                theta: estimator.theta,
-                bias: estimator.bias,
-                std: estimator.std,
-                plan_stiffness: p.plan_k.k,
-                force_target: p.force_target,
-                flags: estimator.flags.0,
-            },
+        // Field by field: the record built whole on the stack and moved is a 144-byte
+        // `memcpy` on the Cortex-M4F (about 180 instructions a step).
+        let t = &mut self.st.telemetry;
+        t.x = p.x;
+        t.x_d = p.x_d;
+        t.x_plan = p.plan.x;
+        t.xc = p.xc;
+        t.e = p.e;
+        t.e_d = p.e_d;
+        t.mu = cmd.mu;
+        t.s = cmd.s;
+        t.w_norm = self.st.w_norm;
+        t.rho = cmd.rho;
+        t.fe = s.fe;
+        t.fd = p.reference.force;
+        t.tau_x = cmd.tau_x;
+        t.contact = ContactTelemetry {
+            depth: p.depth,
+            theta: estimator.theta,
+            bias: estimator.bias,
+            std: estimator.std,
+            plan_stiffness: p.plan_k.k,
+            force_target: p.force_target,
+            flags: estimator.flags.0,
         };
         let (torques, margin, saturation) = (cmd.torques, cmd.margin, cmd.saturation);
         self.finish(torques, faults, margin, saturation)
@@ -552,20 +553,32 @@ impl<T: Real> Controller<T> {
         if tracking {
             let nav = &self.cfg.nav;
             let accel = core::array::from_fn(|i| self.st.propagation.take(i, nav));
-            let u = [s.qd[2], s.qd[3], s.qd[4], s.qd[5]];
+            let reading = Reading {
+                x: &[s.q[2], s.q[3], s.q[4], s.q[5]],
+                u: &[s.qd[2], s.qd[3], s.qd[4], s.qd[5]],
+                angle_sigma: f.angle_noise,
+                rate_sigma: f.rate_noise,
+            };
             let tracked = self
                 .st
                 .rate_tracker
-                .update(&u, &accel, f.rate_noise, f.accel_walk, dt);
+                .update(&reading, &accel, f.accel_walk, dt);
             for (i, r) in tracked.iter().enumerate() {
                 qd[2 + i] = *r;
             }
         }
         let rates = if tracking { &qd } else { &s.qd };
-        let q = match coefficient(f.angle_bandwidth, dt) {
+        let mut q = match coefficient(f.angle_bandwidth, dt) {
             Some(l) => self.st.coordinate_filter.update(l, dt, &s.q, rates),
             None => s.q,
         };
+        // The coordinates read by the tracker are its own (the complementary filter's on
+        // the other five).
+        if tracking && f.angle_noise > T::zero() {
+            for (i, x) in self.st.rate_tracker.angle.iter().enumerate() {
+                q[2 + i] = *x;
+            }
+        }
         (q, qd)
     }
 

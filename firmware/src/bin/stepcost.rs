@@ -17,8 +17,10 @@
 //! - `near-singular`: `th2` or `th5` at 1e-3 .. 2e-9 rad (just above the 1e-9 threshold),
 //!   and at 5e-10 (refused: singular);
 //! - `saturation`: the mission's first window with every torque limited to 0.05 N m;
-//! - `tracked`: the same window with the full state's rates tracked with the model
-//!   (`filter.rate_noise` 2e-3 rad/s) within 10 N m on the carrier and 50 N m on the joints;
+//! - `tracked`: the same window with the full state's coordinates and rates tracked with
+//!   the model (`filter.rate_noise` 2e-3 rad/s, `filter.angle_noise` 1e-4 rad: the
+//!   three-state filter, its longest path) within 10 N m on the carrier and 50 N m on the
+//!   joints;
 //! - `distribution-worst`: the same window under the flight configuration
 //!   (`Config::flight`: the momentum check at enable, the wheel's one-sided bound, the
 //!   mismatch observer; the shaped start off, which these limits would refuse) with the
@@ -417,10 +419,11 @@ fn run_law(law: LawKind, name: &'static str, overhead: u32, ok: &mut bool) -> u3
     cfg.torque_limit = [0.05; 7];
     finish(&replayed("saturation", cfg, 0, overhead), &mut worst, ok);
 
-    // The full state's rates tracked with the model (`filter.rate_noise`) within the
-    // flight profile's limits: the first window.
+    // The full state's coordinates and rates tracked with the model (`filter.rate_noise`,
+    // `filter.angle_noise`) within the flight profile's limits: the first window.
     let mut cfg = config(law);
     cfg.filter.rate_noise = 2e-3;
+    cfg.filter.angle_noise = 1e-4;
     cfg.torque_limit = [10.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0];
     finish(&replayed("tracked", cfg, 0, overhead), &mut worst, ok);
 
