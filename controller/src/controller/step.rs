@@ -550,6 +550,7 @@ impl<T: Real> Controller<T> {
             Some(a) => self.st.rate_filter.update(a, &s.qd),
             None => s.qd,
         };
+        let mut angles_tracked = false;
         if tracking {
             let nav = &self.cfg.nav;
             let accel = core::array::from_fn(|i| self.st.propagation.take(i, nav));
@@ -559,6 +560,7 @@ impl<T: Real> Controller<T> {
                 angle_sigma: f.angle_noise,
                 rate_sigma: f.rate_noise,
             };
+            angles_tracked = reading.reads_angle();
             let tracked = self
                 .st
                 .rate_tracker
@@ -574,7 +576,7 @@ impl<T: Real> Controller<T> {
         };
         // The coordinates read by the tracker are its own (the complementary filter's on
         // the other five).
-        if tracking && f.angle_noise > T::zero() {
+        if angles_tracked {
             for (i, x) in self.st.rate_tracker.angle.iter().enumerate() {
                 q[2 + i] = *x;
             }

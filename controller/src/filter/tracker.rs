@@ -57,6 +57,15 @@ pub struct Reading<'a, T> {
     pub rate_sigma: T,
 }
 
+impl<T: Real> Reading<'_, T> {
+    /// The coordinates are read this step (`angle_sigma^2 > 0`): the one test the tracker
+    /// and its caller share, so that a caller never takes an angle the tracker only
+    /// integrated.
+    pub fn reads_angle(&self) -> bool {
+        self.angle_sigma * self.angle_sigma > T::zero()
+    }
+}
+
 impl<T: Real> RateTracker<T> {
     /// Empty: the next sample passes through and starts the tracker.
     pub fn new() -> Self {
@@ -86,7 +95,7 @@ impl<T: Real> RateTracker<T> {
     ) -> [T; TRACKED] {
         let rw = (m.rate_sigma * m.rate_sigma).max(c(1e-30));
         let rx = m.angle_sigma * m.angle_sigma;
-        let reads_angle = rx > T::zero();
+        let reads_angle = m.reads_angle();
         if !self.primed {
             self.angle = *m.x;
             self.rate = *m.u;
@@ -192,12 +201,13 @@ mod tests {
     /// RMS of the tracked rate's error over the last half of `n` steps against a truth
     /// accelerating at 0.03 rad/s^2 while the model says 0.02 (a persistent 0.01 rad/s^2
     /// model error), read with uniform white noise of `sw` (rate) and `sx` (angle, 0: not
-    /// read); the tracker after it.
-    fn fly(sw: f64, sx: f64, n: usize) -> (f64, f64, RateTracker<f64>) {
+    /// read); the tracker after it, and the largest late error of coordinate 1's rate.
+    fn fly(sw: f64, sx: f64, n: usize) -> (f64, f64, RateTracker<f64>, f64) {
         let dt = 1e-3;
         let (aw, ax) = (sw * 3f64.sqrt(), sx * 3f64.sqrt());
         let (mut tr, mut seed) = (RateTracker::new(), 7u64);
         let (mut sum_raw, mut sum_trk, mut m) = (0.0, 0.0, 0);
+        let mut err_late = 0.0f64;
         for k in 0..n {
             let t = k as f64 * dt;
             let (w, x) = (0.03 * t, 0.015 * t * t);
@@ -214,17 +224,23 @@ mod tests {
                 sum_raw += (u[0] - w).powi(2);
                 sum_trk += (r[0] - w).powi(2);
                 m += 1;
+                err_late = err_late.max((r[1] - w).abs());
             }
         }
         let m = m as f64;
-        ((sum_raw / m).sqrt(), (sum_trk / m).sqrt(), tr)
+        ((sum_raw / m).sqrt(), (sum_trk / m).sqrt(), tr, err_late)
     }
 
     #[test]
     fn the_tracker_cuts_white_rate_noise_and_a_constant_model_error_costs_no_rate_error() {
-        let (raw, trk, tr) = fly(2e-3, 0.0, 20_000);
+        let (raw, trk, tr, err_late) = fly(2e-3, 0.0, 20_000);
         assert!(trk < raw / 4.0, "rms {trk:e} against the reading's {raw:e}");
-        // The model's error is learned.
+        // The model's error is learned: no bias left (within the noise's 5 sigma).
+        let std = tr.variances()[1].sqrt();
+        assert!(
+            err_late < 5.0 * std.max(trk),
+            "late error {err_late:e}, sigma {std:e}"
+        );
         assert!(
             (tr.accel_error[2] - 0.01).abs() < 3e-3,
             "error state {}",
@@ -241,8 +257,8 @@ mod tests {
     #[test]
     fn reading_a_fine_coordinate_too_cuts_the_rate_error_further_and_stays_consistent() {
         // A poor rate sensor (5e-3 rad/s) beside a fine encoder (2e-5 rad).
-        let (_, rate_only, _) = fly(5e-3, 0.0, 20_000);
-        let (raw, both, tr) = fly(5e-3, 2e-5, 20_000);
+        let (_, rate_only, _, _) = fly(5e-3, 0.0, 20_000);
+        let (raw, both, tr, err_late) = fly(5e-3, 2e-5, 20_000);
         assert!(
             both < rate_only / 2.0,
             "with the angle {both:e}, rate alone {rate_only:e} (reading {raw:e})"
@@ -253,6 +269,7 @@ mod tests {
             "rms {both:e}, sigma {sd:e}"
         );
         assert!((tr.accel_error[1] - 0.01).abs() < 3e-3);
+        assert!(err_late < 5.0 * sd.max(both), "late error {err_late:e}");
         // The tracked coordinate follows the truth within a few of the reading's sigma.
         let x = 0.015 * (19_999e-3f64).powi(2);
         assert!(
@@ -260,6 +277,20 @@ mod tests {
             "{} against {x}",
             tr.angle[0]
         );
+    }
+
+    #[test]
+    fn an_angle_noise_too_small_to_square_is_not_read() {
+        let z = [0.0; TRACKED];
+        let r = |s| Reading {
+            x: &z,
+            u: &z,
+            angle_sigma: s,
+            rate_sigma: 1e-3,
+        };
+        assert!(r(1e-4).reads_angle());
+        assert!(!r(0.0).reads_angle());
+        assert!(!r(1e-200).reads_angle());
     }
 
     #[test]
